@@ -20,16 +20,6 @@ void copy_frame(const FrameView& frame, std::vector<std::uint8_t>& out) {
   out.assign(frame.data, frame.data + frame.spec.bytes());
 }
 
-void save_rng(ByteWriter& w, const Rng& rng) {
-  for (auto word : rng.state()) w.put(word);
-}
-
-std::array<std::uint64_t, 4> load_rng(ByteReader& r) {
-  std::array<std::uint64_t, 4> state{};
-  for (auto& word : state) word = r.get<std::uint64_t>();
-  return state;
-}
-
 }  // namespace
 
 // ---- StickyActions -------------------------------------------------------------------------------
@@ -52,16 +42,16 @@ StepResult StickyActions::step(int action) {
 }
 
 void StickyActions::save_state(ByteWriter& w) const {
-  save_rng(w, rng_);
+  put_rng(w, rng_);
   w.put(static_cast<std::int32_t>(previous_action_));
 }
 
 std::function<void()> StickyActions::load_state(ByteReader& r) {
-  const auto state = load_rng(r);
+  const Rng rng = get_rng(r);
   const auto previous =
       r.get_in_range<std::int32_t>(0, static_cast<std::int32_t>(spec_.action_names.size()) - 1, "previous action");
-  return [this, state, previous] {
-    rng_.set_state(state);
+  return [this, rng, previous] {
+    rng_ = rng;
     previous_action_ = previous;
   };
 }

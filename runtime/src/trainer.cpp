@@ -30,15 +30,6 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 constexpr std::uint32_t kRunStateVersion = 1;
 constexpr std::size_t kReturnWindow = 100;
 
-void put_rng(ByteWriter& w, const Rng& rng) {
-  for (auto word : rng.state()) w.put(word);
-}
-void get_rng(ByteReader& r, Rng& rng) {
-  std::array<std::uint64_t, 4> s{};
-  for (auto& word : s) word = r.get<std::uint64_t>();
-  rng.set_state(s);
-}
-
 std::string format_count(double v) {
   char buf[32];
   if (v >= 1e6) {
@@ -233,8 +224,8 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
     const auto window = r.get_in_range<std::uint32_t>(0, kReturnWindow, "return window");
     m.recent_returns.clear();
     for (std::uint32_t i = 0; i < window; ++i) m.recent_returns.push_back(r.get<double>());
-    get_rng(r, m.action_rng);
-    get_rng(r, m.expert_rng);
+    m.action_rng = get_rng(r);
+    m.expert_rng = get_rng(r);
     const auto n = r.get_in_range<std::uint32_t>(static_cast<std::uint32_t>(config_.num_envs),
                                                  static_cast<std::uint32_t>(config_.num_envs), "env count");
     std::vector<ActorPool::EnvCounters> counters(n);
@@ -245,7 +236,7 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
       const auto size = r.get<std::uint32_t>();
       m.pool->env(static_cast<int>(i)).restore(r.get_bytes(size, "env snapshot"));
     }
-    for (auto& rng : m.reset_rngs) get_rng(r, rng);
+    for (auto& rng : m.reset_rngs) rng = get_rng(r);
     r.expect_end();
     m.pool->set_counters(counters);
     m.inference_net.set_params(params);

@@ -9,6 +9,9 @@
 
 namespace xacktr {
 
+class ByteWriter;
+class ByteReader;
+
 class Rng {
  public:
   explicit Rng(std::uint64_t seed = 0) noexcept { reseed(seed); }
@@ -65,5 +68,13 @@ class Rng {
   }
   std::array<std::uint64_t, 4> state_{};
 };
+
+// The serialized Rng: its four state words, little-endian u64 (32 bytes). Every snapshot and
+// checkpoint that holds an Rng uses this pair.
+void put_rng(ByteWriter& out, const Rng& rng);
+// Reads what put_rng wrote; throws kBadInput (naming the reader's source and offset) when the bytes
+// are truncated or the state is all zero (xoshiro's one invalid state: it would emit zeros forever).
+// Returns a fresh Rng so a caller can parse into a temporary and commit later.
+[[nodiscard]] Rng get_rng(ByteReader& in);
 
 }  // namespace xacktr
