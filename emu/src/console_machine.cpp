@@ -73,8 +73,8 @@ ConsoleMachine::ConsoleMachine(const Cartridge& cart) {
   std::memcpy(bus_.memory_.data() + cart.load_address, cart.rom.data(), cart.rom.size());
   const std::uint16_t vectors[3] = {cart.nmi_vector, cart.reset_vector, cart.irq_vector};
   for (int i = 0; i < 3; ++i) {
-    bus_.memory_[static_cast<std::size_t>(0xFFFA + 2 * i)] = static_cast<std::uint8_t>(vectors[i] & 0xFFU);
-    bus_.memory_[static_cast<std::size_t>(0xFFFB + 2 * i)] = static_cast<std::uint8_t>(vectors[i] >> 8U);
+    bus_.memory_[0xFFFAU + 2U * static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(vectors[i] & 0xFFU);
+    bus_.memory_[0xFFFBU + 2U * static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(vectors[i] >> 8U);
   }
   power_on(0);
 }

@@ -139,7 +139,7 @@ CollisionLatches ConsoleVideo::render_reference(const std::uint8_t* memory, std:
   const auto tile_set = static_cast<std::uint16_t>(memory[kRegTileBase] << 8U);
   for (int row = 0; row < kMapRows; ++row) {
     for (int column = 0; column < kMapColumns; ++column) {
-      const std::size_t p = static_cast<std::size_t>(row * kTileSize * kWidth + column * kTileSize);
+      const std::size_t p = (static_cast<std::size_t>(row) * kWidth + static_cast<std::size_t>(column)) * kTileSize;
       decode_cell(memory, cell_tile_address(memory, tile_set, row, column), lut, index.data() + p, rgb + p * 3);
     }
   }
@@ -149,7 +149,7 @@ CollisionLatches ConsoleVideo::render_reference(const std::uint8_t* memory, std:
 }
 
 void ConsoleVideo::draw_cell(const std::uint8_t* memory, int row, int column, bool copy) noexcept {
-  const std::size_t p = static_cast<std::size_t>(row * kTileSize * kWidth + column * kTileSize);
+  const std::size_t p = (static_cast<std::size_t>(row) * kWidth + static_cast<std::size_t>(column)) * kTileSize;
   decode_cell(memory, cell_tile_address(memory, tile_set_address_, row, column), pair_lut_, bg_index_.data() + p,
               bg_rgb_.data() + p * 3);
   if (!copy) return;
@@ -171,7 +171,7 @@ CollisionLatches ConsoleVideo::render(const std::uint8_t* memory) noexcept {
     cached_map_page_ = map_page;
     for (int row = 0; row < kMapRows; ++row) {
       for (int column = 0; column < kMapColumns; ++column) {
-        cached_map_[static_cast<std::size_t>(row * kMapColumns + column)] =
+        cached_map_[static_cast<std::size_t>(row) * kMapColumns + static_cast<std::size_t>(column)] =
             memory[static_cast<std::uint16_t>(map + row * kMapStride + column)];
         draw_cell(memory, row, column, false);
       }
@@ -196,7 +196,7 @@ CollisionLatches ConsoleVideo::render(const std::uint8_t* memory) noexcept {
     for (int k = 0; k < drawn_count_; ++k) {
       const auto& d = drawn_[static_cast<std::size_t>(k)];
       for (int r = 0; r < d.height; ++r) {
-        const std::size_t at = static_cast<std::size_t>(((d.y + r) * kWidth + d.x) * 3);
+        const std::size_t at = (static_cast<std::size_t>(d.y + r) * kWidth + static_cast<std::size_t>(d.x)) * 3;
         std::memcpy(rgb_.data() + at, bg_rgb_.data() + at, static_cast<std::size_t>(d.width) * 3);
       }
     }

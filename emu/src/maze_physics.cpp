@@ -60,7 +60,7 @@ bool maze_circle_free(const MazeLevel& level, double x, double y, double radius)
 }
 
 MazePose maze_move(const MazeLevel& level, const MazePose& pose, double dx, double dy) noexcept {
-  constexpr double r = kMazePlayerRadius;
+  const double r = kMazePlayerRadius;
   double x = pose.x + dx;
   double y = pose.y + dy;
   for (int iteration = 0; iteration < 4; ++iteration) {

@@ -96,7 +96,7 @@ double pattern_value(Pattern p, int u, int v, double noise, const std::array<dou
     case Pattern::kBlocks: {
       const int bu = u % 32;
       const int bv = v % 32;
-      const double block = cell_noise[static_cast<std::size_t>((v / 32) * 2 + u / 32)];
+      const double block = cell_noise[static_cast<std::size_t>(v / 32) * 2 + static_cast<std::size_t>(u / 32)];
       if (bu < 2 || bv < 2) return 0.95;   // lit top/left bevel
       if (bu > 29 || bv > 29) return 0.2;  // shadowed bottom/right bevel
       return 0.5 + 0.2 * block + 0.15 * noise;
@@ -156,7 +156,7 @@ struct MazeArt {
       for (int u = 0; u < kTexW; ++u) {
         for (int v = 0; v < kTexH; ++v) {
           const double value = pattern_value(style.pattern, u, v, rng.uniform_double(), cell_noise);
-          const int index = std::clamp(static_cast<int>(value * (kRamp - 1) + 0.5), 0, kRamp - 1);
+          const int index = std::clamp(static_cast<int>(std::lround(value * (kRamp - 1))), 0, kRamp - 1);
           std::uint8_t* column =
               texels.data() + (static_cast<std::size_t>(t) * kTexW + static_cast<std::size_t>(u)) * kTexColumn;
           column[v] = static_cast<std::uint8_t>(index);

@@ -5,7 +5,7 @@
 
 namespace xacktr::emu {
 
-EnvWrapper::EnvWrapper(std::unique_ptr<Env> inner, std::string tag) : inner_(std::move(inner)) {
+EnvWrapper::EnvWrapper(std::unique_ptr<Env> inner, const std::string& tag) : inner_(std::move(inner)) {
   if (!inner_) throw_invalid_argument("wrapper '" + tag + "' needs an inner env");
   spec_ = inner_->spec();
   snapshot_name_ = spec_.name + "|" + tag;

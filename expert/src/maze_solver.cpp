@@ -95,8 +95,9 @@ const MazeSolver::Field& MazeSolver::field_for(const emu::MazeLevel& level) {
       if (ni < 0 || nj < 0 || ni >= f.width || nj >= f.height) continue;
       const int m = nj * f.width + ni;
       if (!free[static_cast<std::size_t>(m)]) continue;
-      if (k >= 4 &&
-          (!free[static_cast<std::size_t>(j * f.width + ni)] || !free[static_cast<std::size_t>(nj * f.width + i)])) {
+      const int side_a = j * f.width + ni;
+      const int side_b = nj * f.width + i;
+      if (k >= 4 && (!free[static_cast<std::size_t>(side_a)] || !free[static_cast<std::size_t>(side_b)])) {
         continue;
       }
       const float nd = d + static_cast<float>(k < 4 ? kNodeUnits : kNodeUnits * std::numbers::sqrt2);
@@ -187,7 +188,7 @@ std::optional<std::vector<int>> MazeSolver::plan(emu::Env& env, std::uint64_t /*
       if (!(std::hypot(vx - pose.x, vy - pose.y) <= lookahead && line_clear(level, pose.x, pose.y, vx, vy))) {
         int n = node;
         tx = (n % f.width + 0.5) * kNodeUnits;
-        ty = (n / f.width + 0.5) * kNodeUnits;
+        ty = (static_cast<double>(n / f.width) + 0.5) * kNodeUnits;  // node row, then its centre
         double travelled = 0;
         while (travelled < lookahead) {
           const int i = n % f.width;
@@ -199,10 +200,11 @@ std::optional<std::vector<int>> MazeSolver::plan(emu::Env& env, std::uint64_t /*
               const int ni = i + di;
               const int nj = j + dj;
               if ((di == 0 && dj == 0) || ni < 0 || nj < 0 || ni >= f.width || nj >= f.height) continue;
-              const float d = f.distance[static_cast<std::size_t>(nj * f.width + ni)];
+              const int m = nj * f.width + ni;
+              const float d = f.distance[static_cast<std::size_t>(m)];
               if (d >= 0 && d < next_d) {
                 next_d = d;
-                next = nj * f.width + ni;
+                next = m;
               }
             }
           }
@@ -210,7 +212,7 @@ std::optional<std::vector<int>> MazeSolver::plan(emu::Env& env, std::uint64_t /*
           travelled += f.distance[static_cast<std::size_t>(n)] - next_d;
           n = next;
           const double px = (n % f.width + 0.5) * kNodeUnits;
-          const double py = (n / f.width + 0.5) * kNodeUnits;
+          const double py = (static_cast<double>(n / f.width) + 0.5) * kNodeUnits;
           if (!line_clear(level, pose.x, pose.y, px, py)) break;
           tx = px;
           ty = py;

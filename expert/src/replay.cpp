@@ -1,8 +1,9 @@
 #include "xacktr/expert/replay.h"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cstdio>
-#include <cstring>
 
 #include "xacktr/core/error.h"
 #include "xacktr/core/hash.h"
@@ -110,7 +111,7 @@ void replay_trajectory(emu::Env& env, const DatasetMeta& meta, const Trajectory&
     if (r.terminal) flags |= kStepTerminal;
     if (r.truncated) flags |= kStepTruncated;
     if (r.life_lost) flags |= kStepLifeLost;
-    if (std::memcmp(&r.reward, &t.rewards[i], sizeof(float)) != 0) {
+    if (std::bit_cast<std::uint32_t>(r.reward) != std::bit_cast<std::uint32_t>(t.rewards[i])) {  // bitwise: -0, NaN
       fail(i, "reward " + std::to_string(r.reward) + " differs from the stored " + std::to_string(t.rewards[i]));
     }
     if (flags != t.flags[i]) {

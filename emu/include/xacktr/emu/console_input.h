@@ -19,10 +19,10 @@ inline constexpr std::array<std::string_view, kConsoleActions> kConsoleActionNam
 
 inline constexpr std::array<std::uint8_t, kConsoleActions> kConsoleActionJoystick = [] {
   using namespace hw;
-  constexpr std::uint8_t u = kJoyUp, d = kJoyDown, l = kJoyLeft, r = kJoyRight, f = kJoyFire;
-  return std::array<std::uint8_t, kConsoleActions>{0,     f,     u,         r,         l,         d,
-                                                   u | r, u | l, d | r,     d | l,     u | f,     r | f,
-                                                   l | f, d | f, u | r | f, u | l | f, d | r | f, d | l | f};
+  constexpr std::uint8_t kU = kJoyUp, kD = kJoyDown, kL = kJoyLeft, kR = kJoyRight, kF = kJoyFire;
+  return std::array<std::uint8_t, kConsoleActions>{
+      0,       kF,      kU,      kR,      kL,      kD,           kU | kR,      kU | kL,      kD | kR,
+      kD | kL, kU | kF, kR | kF, kL | kF, kD | kF, kU | kR | kF, kU | kL | kF, kD | kR | kF, kD | kL | kF};
 }();
 
 }  // namespace xacktr::emu

@@ -15,7 +15,7 @@ namespace xacktr::emu {
 
 class EnvWrapper : public Env {
  public:
-  explicit EnvWrapper(std::unique_ptr<Env> inner, std::string tag);
+  explicit EnvWrapper(std::unique_ptr<Env> inner, const std::string& tag);
 
   [[nodiscard]] const EnvSpec& spec() const noexcept override { return spec_; }
   void reset(std::uint64_t seed) override { inner_->reset(seed); }
