@@ -125,7 +125,7 @@ class TimeLimit final : public EnvWrapper {
 // reset, step and restore into an owned buffer. Their snapshot holds no state of their own.
 class FrameTransform : public EnvWrapper {
  public:
-  FrameTransform(std::unique_ptr<Env> inner, std::string tag) : EnvWrapper(std::move(inner), std::move(tag)) {}
+  FrameTransform(std::unique_ptr<Env> inner, const std::string& tag) : EnvWrapper(std::move(inner), tag) {}
   void reset(std::uint64_t seed) override;
   StepResult step(int action) override;
   [[nodiscard]] FrameView frame() const noexcept override { return {buffer_.data(), spec_.frame}; }
