@@ -2,6 +2,9 @@
 # boost::lockfree::spsc_queue and a mutex queue (docs/runtime-rings.md). The comparators are
 # header-only Debian packages used by this benchmark alone; each is skipped when absent.
 xacktr_add_bench(ring_bench ring_bench.cpp DEPS xacktr::runtime Threads::Threads)
+# Split by peer group: the shared harness (ring_bench_harness.h), throughput, frame transfer.
+target_sources(ring_bench PRIVATE ${CMAKE_CURRENT_LIST_DIR}/ring_bench_throughput.cpp
+                                  ${CMAKE_CURRENT_LIST_DIR}/ring_bench_frames.cpp)
 
 find_path(XACKTR_READERWRITERQUEUE_INCLUDE_DIR readerwriterqueue/readerwriterqueue.h)
 if(XACKTR_READERWRITERQUEUE_INCLUDE_DIR)

@@ -39,7 +39,7 @@ class RingKindNames {
 };
 TYPED_TEST_SUITE(RingContract, RingKinds, RingKindNames);
 
-constexpr std::array<WaitMode, 2> kModes{WaitMode::kPark, WaitMode::kSpin};
+constexpr std::array<WaitMode, 3> kModes{WaitMode::kPark, WaitMode::kSpin, WaitMode::kParkPortable};
 
 // Counts live instances, so that a ring that forgets to destroy an item (or destroys one twice)
 // fails the test even without a leak checker.
@@ -111,7 +111,7 @@ TYPED_TEST(RingContract, WrapsAroundManyTimesTheCapacityInOrder) {
   for (const auto& [mode, capacity] :
        {std::pair{WaitMode::kPark, 1}, std::pair{WaitMode::kPark, 2}, std::pair{WaitMode::kPark, 3},
         std::pair{WaitMode::kSpin, 3}, std::pair{WaitMode::kPark, 8}, std::pair{WaitMode::kPark, 1024},
-        std::pair{WaitMode::kSpin, 1024}}) {
+        std::pair{WaitMode::kSpin, 1024}, std::pair{WaitMode::kParkPortable, 3}}) {
     Ring ring(static_cast<std::size_t>(capacity), mode);
     ASSERT_EQ(ring.wait_mode(), mode);
     const std::size_t total = 200 * ring.capacity();

@@ -165,10 +165,14 @@ TEST(MpmcRingThreads, FourByFourBatches) {
 
 TEST(MpmcRingThreads, FourByFourBlockingThenClose) {
   for (const std::size_t capacity : {1, 4, 1024}) run_and_check(capacity, 4, 4, Mode::kBlocking);
-  run_and_check(4, 4, 4, Mode::kBlocking, WaitMode::kSpin);  // spin-only waiting, close() still ends it
+  run_and_check(4, 4, 4, Mode::kBlocking, WaitMode::kSpin);          // spin-only waiting, close() still ends it
+  run_and_check(4, 4, 4, Mode::kBlocking, WaitMode::kParkPortable);  // the portable (seq_cst) protocol
 }
 
-TEST(MpmcRingThreads, OneByOneBlockingThenClose) { run_and_check(2, 1, 1, Mode::kBlocking); }
+TEST(MpmcRingThreads, OneByOneBlockingThenClose) {
+  run_and_check(2, 1, 1, Mode::kBlocking);
+  run_and_check(2, 1, 1, Mode::kBlocking, WaitMode::kParkPortable);
+}
 
 TEST(MpmcRingThreads, CloseWakesEveryParkedThread) {
   MpmcRing<std::string> empty(4);

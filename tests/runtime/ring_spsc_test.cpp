@@ -35,7 +35,7 @@ void backoff(int& failures) {
   if (++failures > 64) std::this_thread::yield();
 }
 
-constexpr WaitMode kModes[] = {WaitMode::kPark, WaitMode::kSpin};
+constexpr WaitMode kModes[] = {WaitMode::kPark, WaitMode::kSpin, WaitMode::kParkPortable};
 
 TEST(SpscRingThreads, SingleItemsArriveInOrderAtManyCapacities) {
   for (const WaitMode mode : kModes) {

@@ -49,6 +49,7 @@ class MpmcRing {
       : capacity_(detail::checked_ring_capacity(capacity, "MpmcRing")),
         mask_(capacity_ - 1),
         mode_(mode),
+        protocol_(detail::protocol_for(mode)),
         cells_(std::make_unique<Cell[]>(capacity_)) {
     for (std::size_t i = 0; i < capacity_; ++i)
       cells_[i].seq.store(2 * i, std::memory_order_relaxed);  // not shared yet
@@ -96,7 +97,8 @@ class MpmcRing {
       ::new (static_cast<void*>(cells_[(pos + i) & mask_].storage)) T(std::move(values[i]));
       publish_cell(pos + i);
     }
-    if (mode_ == WaitMode::kPark) not_empty_.notify_all();  // step (b)/(c): several consumers may proceed
+    if (protocol_ != detail::Protocol::kSpin)
+      not_empty_.notify_all(protocol_);  // step (b)/(c): several consumers may proceed
     return n;
   }
 
@@ -125,7 +127,7 @@ class MpmcRing {
     out = std::move(*slot);
     slot->~T();
     release_cell(pos);
-    if (mode_ == WaitMode::kPark) not_full_.notify_one();  // step (b)/(c)
+    if (protocol_ != detail::Protocol::kSpin) not_full_.notify_one(protocol_);  // step (b)/(c)
     return true;
   }
 
@@ -153,7 +155,7 @@ class MpmcRing {
       slot->~T();
       release_cell(pos + i);
     }
-    if (mode_ == WaitMode::kPark) not_full_.notify_all();  // step (b)/(c)
+    if (protocol_ != detail::Protocol::kSpin) not_full_.notify_all(protocol_);  // step (b)/(c)
     return n;
   }
 
@@ -170,7 +172,7 @@ class MpmcRing {
   bool pop(T& out) {
     bool got = false;
     spin_then_park(
-        mode_, not_empty_,
+        protocol_, not_empty_,
         [&] {
           if (try_pop(out)) return got = true;
           // acquire: pairs with close(); pushes that happened before close() are then visible.
@@ -243,14 +245,14 @@ class MpmcRing {
     }
     ::new (static_cast<void*>(cell->storage)) T(std::move(value));
     publish_cell(pos);
-    if (mode_ == WaitMode::kPark) not_empty_.notify_one();  // step (b)/(c)
+    if (protocol_ != detail::Protocol::kSpin) not_empty_.notify_one(protocol_);  // step (b)/(c)
     return true;
   }
 
   bool blocking_push(T& value) {
     bool pushed = false;
     spin_then_park(
-        mode_, not_full_,
+        protocol_, not_full_,
         [&] {
           if (try_emplace_from(value)) return pushed = true;
           return closed_.load(std::memory_order_acquire);  // acquire: pairs with close()
@@ -265,8 +267,9 @@ class MpmcRing {
   }
 
   void publish_cell(std::size_t pos) noexcept {
-    if (mode_ == WaitMode::kSpin) {
-      // release: pairs with the consumers' acquire loads of seq (nobody parks on this ring).
+    if (protocol_ != detail::Protocol::kSeqCst) {
+      // release: pairs with the consumers' acquire loads of seq. kSpin: nobody parks;
+      // kAsymmetric: step (a), ordered before (b) by a parking consumer's heavy barrier (wait.h).
       cells_[pos & mask_].seq.store(full_seq(pos), std::memory_order_release);
       return;
     }
@@ -275,9 +278,9 @@ class MpmcRing {
     cells_[pos & mask_].seq.exchange(full_seq(pos), std::memory_order_seq_cst);
   }
   void release_cell(std::size_t pos) noexcept {
-    if (mode_ == WaitMode::kSpin) {
+    if (protocol_ != detail::Protocol::kSeqCst) {
       // release: pairs with the producers' acquire loads of seq, ordering our move out before
-      // their construction.
+      // their construction (kAsymmetric: step (a), as in publish_cell()).
       cells_[pos & mask_].seq.store(free_seq(pos + capacity_), std::memory_order_release);
       return;
     }
@@ -288,6 +291,7 @@ class MpmcRing {
   const std::size_t capacity_;
   const std::size_t mask_;
   const WaitMode mode_;
+  const detail::Protocol protocol_;  // from mode_ (wait.h)
   const std::unique_ptr<Cell[]> cells_;
   alignas(kCacheLineBytes) std::atomic<std::size_t> enqueue_pos_{0};  // producers' claims
   alignas(kCacheLineBytes) std::atomic<std::size_t> dequeue_pos_{0};  // consumers' claims

@@ -6,8 +6,8 @@
 // private copy of the opposite index (cached_head_ / cached_tail_), which is refreshed only when
 // the cached value says full / empty. Items live in raw slot storage: constructed on push,
 // destroyed on pop, so T needs only a nothrow move constructor (and move assignment for pop).
-// WaitMode (wait.h) chooses between parking waiters (default) and spin-only waiting with cheaper
-// publications.
+// WaitMode (wait.h) chooses between parking waiters (default; release publications on Linux) and
+// spin-only waiting.
 #pragma once
 
 #include <algorithm>
@@ -45,6 +45,7 @@ class SpscRing {
       : capacity_(detail::checked_ring_capacity(capacity, "SpscRing")),
         mask_(capacity_ - 1),
         mode_(mode),
+        protocol_(detail::protocol_for(mode)),
         slots_(std::make_unique<Slot[]>(capacity_)) {}
   ~SpscRing() {
     const std::size_t head = head_.load(std::memory_order_relaxed);  // no concurrent user any more
@@ -143,7 +144,7 @@ class SpscRing {
   bool pop(T& out) {
     bool got = false;
     spin_then_park(
-        mode_, not_empty_,
+        protocol_, not_empty_,
         [&] {
           if (try_pop(out)) return got = true;
           // acquire: pairs with close(); pushes that happened before close() are then visible
@@ -204,7 +205,7 @@ class SpscRing {
   bool blocking_push(T& value) {
     bool pushed = false;
     spin_then_park(
-        mode_, not_full_,
+        protocol_, not_full_,
         [&] {
           if (try_emplace_from(value)) return pushed = true;
           return closed_.load(std::memory_order_acquire);  // acquire: pairs with close()
@@ -218,34 +219,37 @@ class SpscRing {
   }
 
   void publish_tail(std::size_t tail) noexcept {
-    if (mode_ == WaitMode::kSpin) {
+    if (protocol_ == detail::Protocol::kSeqCst) {
+      // Step (a), seq_cst (an xchg on x86): the release half pairs with the consumer's acquire
+      // loads of tail_; the total order S is what the portable wake-up protocol needs against a
+      // consumer parking in pop().
+      tail_.exchange(tail, std::memory_order_seq_cst);
+    } else {
       // release: pairs with the consumer's acquire loads of tail_ (the items are constructed
-      // before). Nobody ever parks on this ring, so no wake-up step.
+      // before). kAsymmetric: step (a); a parking consumer's heavy barrier orders it before (b).
       tail_.store(tail, std::memory_order_release);
-      return;
+      if (protocol_ == detail::Protocol::kSpin) return;  // nobody ever parks on this ring
     }
-    // Step (a), seq_cst (an xchg on x86): the release half pairs with the consumer's acquire
-    // loads of tail_; the total order S is what the wake-up protocol needs against a consumer
-    // parking in pop().
-    tail_.exchange(tail, std::memory_order_seq_cst);
-    not_empty_.notify_one();  // step (b)/(c)
+    not_empty_.notify_one(protocol_);  // step (b)/(c)
   }
   void publish_head(std::size_t head) noexcept {
-    if (mode_ == WaitMode::kSpin) {
+    if (protocol_ == detail::Protocol::kSeqCst) {
+      // Step (a), seq_cst: as above, for a producer parked in push().
+      head_.exchange(head, std::memory_order_seq_cst);
+    } else {
       // release: pairs with the producer's acquire loads of head_ (the items were moved out and
-      // destroyed before).
+      // destroyed before). kAsymmetric: step (a), as in publish_tail().
       head_.store(head, std::memory_order_release);
-      return;
+      if (protocol_ == detail::Protocol::kSpin) return;
     }
-    // Step (a), seq_cst: as above, for a producer parked in push().
-    head_.exchange(head, std::memory_order_seq_cst);
-    not_full_.notify_one();  // step (b)/(c)
+    not_full_.notify_one(protocol_);  // step (b)/(c)
   }
 
   // Read-only after construction (shared by both sides).
   const std::size_t capacity_;
   const std::size_t mask_;
   const WaitMode mode_;
+  const detail::Protocol protocol_;  // from mode_ (wait.h)
   const std::unique_ptr<Slot[]> slots_;
   // Producer's line: its published position and its private copy of head_.
   alignas(kCacheLineBytes) std::atomic<std::size_t> tail_{0};
