@@ -1,6 +1,7 @@
 // xacktr expert solve|record|replay|info: expert demonstrations (docs/expert.md).
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <opencv2/highgui.hpp>
@@ -11,6 +12,7 @@
 #include "keyboard_actions.h"
 #include "xacktr/core/error.h"
 #include "xacktr/emu/registry.h"
+#include "xacktr/expert/cart_solver.h"
 #include "xacktr/expert/dataset_io.h"
 #include "xacktr/expert/go_explore.h"
 #include "xacktr/expert/maze_solver.h"
@@ -34,23 +36,73 @@ struct ExpertArgs {
   int episodes = 128;
   std::uint64_t seed = 1;
   bool per_trajectory = false;
+  // Preprocessing of a solved dataset (the agent must train with the same for state resets).
+  double sticky_action_prob = 0.0;
+  int noop_max = 0;
+  // Cartridge route search (docs/expert.md "Cartridge route solver").
+  std::string cell;  // "room,x/8,y/8,inventory"; empty = the cartridge's defaults
+  int iterations = 20000;
+  std::size_t search_steps = 2'000'000;
+  double target_score = 0.0;  // 0 = none
+  int explore_steps = 50;
+  int survive_steps = 4;
+  int max_failures = 8;
 };
 
+void print_progress(const expert::SolveReport& r, int episodes) {
+  std::printf("%ssolved %d/%d episodes, %zu steps, %d failed seeds%s", isatty(1) ? "\r" : "", r.episodes, episodes,
+              r.steps, r.failures, isatty(1) ? "" : "\n");
+  std::fflush(stdout);
+}
+
 void run_solve(const ExpertArgs& a) {
-  const auto meta = expert::make_meta(a.env, {}, emu::PreprocessConfig{});
-  std::unique_ptr<expert::Solver> solver;
-  if (a.env.rfind("maze:", 0) == 0) {
-    solver = std::make_unique<expert::MazeSolver>();
-  } else {
-    throw_invalid_argument("no automatic expert for '" + a.env + "' yet (maze:... envs have one)");
-  }
+  emu::PreprocessConfig preprocess;
+  preprocess.sticky_action_prob = a.sticky_action_prob;
+  preprocess.noop_max = a.noop_max;
+  const auto meta = expert::make_meta(a.env, {}, preprocess);
   expert::SolveReport report;
-  const auto dataset = expert::solve_dataset(
-      meta, *solver, {.episodes = a.episodes, .first_seed = a.seed}, &report, {}, [&](const expert::SolveReport& r) {
-        std::printf("%ssolved %d/%d episodes, %zu steps, %d failed seeds%s", isatty(1) ? "\r" : "", r.episodes,
-                    a.episodes, r.steps, r.failures, isatty(1) ? "" : "\n");
-        std::fflush(stdout);
-      });
+  expert::ExpertDataset dataset;
+  if (a.env.rfind("maze:", 0) == 0) {
+    expert::MazeSolver solver;
+    dataset = expert::solve_dataset(meta, solver, {.episodes = a.episodes, .first_seed = a.seed}, &report, {},
+                                    [&](const expert::SolveReport& r) { print_progress(r, a.episodes); });
+  } else if (a.env.rfind("cart:", 0) == 0) {
+    const auto spec_env = expert::make_dataset_env(meta, a.env);
+    expert::CartSolverOptions options = expert::default_cart_solver_options(spec_env->spec());
+    if (!a.cell.empty()) options.cell = expert::parse_cell_dimensions(a.cell);
+    if (options.cell.empty()) throw_invalid_argument(a.env + ": no room/x/y/inventory/score info; give --cell");
+    options.max_iterations = a.iterations;
+    options.max_search_steps = a.search_steps;
+    if (a.target_score > 0.0) options.target_score = a.target_score;
+    options.explore_steps = a.explore_steps;
+    options.survive_steps = a.survive_steps;
+    expert::CartSolver solver(meta, options);
+    std::string cells;
+    for (const auto& d : options.cell) {
+      cells += (cells.empty() ? "" : ",") + d.info_name + (d.divisor > 1 ? "/" + std::to_string(d.divisor) : "");
+    }
+    std::printf("cart route search: cells %s, budget %d iterations / %zu steps%s\n", cells.c_str(),
+                options.max_iterations, options.max_search_steps,
+                a.target_score > 0.0 ? (", target score " + std::to_string(a.target_score)).c_str() : "");
+    // Wall time is only reported, it never influences the search.
+    auto started = std::chrono::steady_clock::now();
+    dataset = expert::solve_route_dataset(
+        meta, solver, {.episodes = a.episodes, .first_seed = a.seed, .max_failures = a.max_failures}, &report, {},
+        [&](const expert::SolveReport& r) {
+          const auto now = std::chrono::steady_clock::now();
+          const auto& s = solver.last_stats();
+          std::printf(
+              "%sepisode %d: score %.0f, %zu steps, %zu rooms on the route (%zu found), %zu cells, "
+              "%d iterations, %zu search steps, %zu deaths, %.1f s%s\n",
+              isatty(1) ? "\r" : "", r.episodes + r.failures, s.best_score, s.plan_steps, s.plan_rooms, s.rooms,
+              s.cells, s.iterations, s.steps, s.deaths, std::chrono::duration<double>(now - started).count(),
+              s.target_reached ? " (target)" : "");
+          print_progress(r, a.episodes);
+          started = now;
+        });
+  } else {
+    throw_invalid_argument("no automatic expert for '" + a.env + "' (maze:... and cart:... envs have one)");
+  }
   make_parent_dir(a.out);
   expert::write_dataset(a.out, dataset);
   std::printf("\nwrote %s: %d trajectories, %zu steps\n", a.out.c_str(), report.episodes, report.steps);
@@ -136,6 +188,19 @@ void add_expert_command(CLI::App& app) {
   solve->add_option("--episodes", a->episodes, "Trajectories to produce")->check(CLI::Range(1, 100000));
   solve->add_option("--seed", a->seed, "First episode seed");
   solve->add_option("--out", a->out, "Dataset file to write")->required();
+  solve->add_option("--sticky", a->sticky_action_prob, "Sticky-action probability of the dataset's preprocessing")
+      ->check(CLI::Range(0.0, 0.99));
+  solve->add_option("--noop-max", a->noop_max, "Random no-op start of the dataset's preprocessing (0 = none)")
+      ->check(CLI::Range(0, 1000));
+  solve->add_option("--cell", a->cell, "cart: cell dimensions, e.g. room,x/8,y/8,inventory (default: from the info)");
+  solve->add_option("--iterations", a->iterations, "cart: explore phases per episode")->check(CLI::Range(1, 100000000));
+  solve->add_option("--search-steps", a->search_steps, "cart: agent steps searched per episode");
+  solve->add_option("--target-score", a->target_score, "cart: stop an episode's search at this score (0 = none)");
+  solve->add_option("--explore-steps", a->explore_steps, "cart: agent steps per explore phase")
+      ->check(CLI::Range(1, 100000));
+  solve->add_option("--survive-steps", a->survive_steps, "cart: steps a state must survive before it is archived")
+      ->check(CLI::Range(0, 10000));
+  solve->add_option("--max-failures", a->max_failures, "cart: seeds without a plan before giving up");
   solve->callback([a] { run_solve(*a); });
 
   auto* record = cmd->add_subcommand("record", "Record your own play (needs a display)");
