@@ -35,22 +35,24 @@ struct Options {
   double seconds = 2.0;  // per measurement, over all rounds
 };
 
-// Median time per call of `fn` over blocks of calls filling about `seconds`.
+// Median time per call of `fn` over 3-7 blocks of calls filling about `seconds` (few long blocks
+// when a call is slow, so that a loaded machine does not stretch the run without bound).
 template <typename Fn>
 double seconds_per_call(Fn&& fn, double seconds) {
   fn();  // warm up (page faults, OpenMP team)
   const auto t0 = Clock::now();
   fn();
   const double once = std::max(1e-6, std::chrono::duration<double>(Clock::now() - t0).count());
-  const int per_block = std::max(1, static_cast<int>(seconds / 7 / once));
-  std::vector<double> blocks;
-  for (int b = 0; b < 7; ++b) {
+  const int blocks = std::clamp(static_cast<int>(seconds / once), 3, 7);
+  const int per_block = std::max(1, static_cast<int>(seconds / blocks / once));
+  std::vector<double> times;
+  for (int b = 0; b < blocks; ++b) {
     const auto start = Clock::now();
     for (int i = 0; i < per_block; ++i) fn();
-    blocks.push_back(std::chrono::duration<double>(Clock::now() - start).count() / per_block);
+    times.push_back(std::chrono::duration<double>(Clock::now() - start).count() / per_block);
   }
-  std::sort(blocks.begin(), blocks.end());
-  return blocks[blocks.size() / 2];
+  std::sort(times.begin(), times.end());
+  return times[times.size() / 2];
 }
 
 Options parse(int argc, char** argv) {
@@ -176,11 +178,11 @@ int main(int argc, char** argv) {
       "nn_bench: paper network (%d actions, %.2f MFLOP/sample forward), %d thread(s), %s, median of %d rounds\n",
       opt.actions, fwd_flops / 1e6, opt.threads, parallel, kRounds);
   std::printf("%-50s %10s %9s %8s\n", "measurement", "samples/s", "GFLOP/s", "of roof");
-  std::printf("%-50s %10s %9.1f %7.0f%%\n", "Eigen GEMM 1536^3 float (roof)", "-", roof, 100.0);
+  std::printf("%-50s %10s %9.1f %7.1f%%\n", "Eigen GEMM 1536^3 float (roof)", "-", roof, 100.0);
   const auto line = [&](const char* name, const std::vector<double>& rates, const std::vector<double>& fracs,
                         double flops) {
     const double rate = median(rates);
-    std::printf("%-50s %10.0f %9.1f %7.0f%%\n", name, rate, rate * flops / 1e9, 100.0 * median(fracs));
+    std::printf("%-50s %10.0f %9.1f %7.1f%%\n", name, rate, rate * flops / 1e9, 100.0 * median(fracs));
   };
   line("forward, batch 32 (inference)", fwd_r, fwd_frac, fwd_flops);
   line("forward+backward, batch 640 (training)", fb_r, fb_frac, fwd_bwd_flops);

@@ -7,32 +7,56 @@
 
 namespace xacktr::nn {
 
-template <typename Scalar>
-void im2col_planar_u8(const ConvGeometry& g, const std::uint8_t* in, int batch, Scalar scale, Scalar* patches) {
-  const int k = g.kernel;
+namespace {
+
+// im2col_planar_u8 with the kernel width a compile-time constant when Kernel > 0, so that the
+// k-byte runs are converted with vector instructions (a runtime trip count of 8 left the loop
+// scalar: conv1's lowering took a fifth of the forward pass).
+template <int Kernel, typename Scalar>
+void im2col_planar_u8_impl(const ConvGeometry& g, const std::uint8_t* in, int batch, Scalar scale, Scalar* patches) {
+  const int k = Kernel > 0 ? Kernel : g.kernel;
   const int ho = g.out_height();
   const int wo = g.out_width();
   const std::ptrdiff_t rows = static_cast<std::ptrdiff_t>(batch) * ho;
   const std::size_t ld = static_cast<std::size_t>(g.patch_size()) + 1;
-  const std::size_t plane = static_cast<std::size_t>(g.in_height) * g.in_width;
+  const std::size_t width = g.in_width;
+  const std::size_t plane = static_cast<std::size_t>(g.in_height) * width;
+  const std::size_t stride = g.stride;
   [[maybe_unused]] const bool parallel_worthwhile =
       static_cast<std::size_t>(rows) * wo * ld >= detail::kParallelMinElements;
   XACKTR_NN_PARALLEL_FOR
   for (std::ptrdiff_t row = 0; row < rows; ++row) {
     const std::ptrdiff_t n = row / ho;
-    const int oy = static_cast<int>(row % ho);
-    const std::uint8_t* sample = in + static_cast<std::size_t>(n) * g.in_channels * plane;
+    const auto oy = static_cast<std::size_t>(row % ho);
+    const std::uint8_t* top = in + static_cast<std::size_t>(n) * g.in_channels * plane + oy * stride * width;
     Scalar* col = patches + static_cast<std::size_t>(row) * wo * ld;
     for (int ox = 0; ox < wo; ++ox, col += ld) {
       Scalar* dst = col;
+      const std::uint8_t* corner = top + static_cast<std::size_t>(ox) * stride;
       for (int c = 0; c < g.in_channels; ++c) {
-        const std::uint8_t* src = sample + c * plane + static_cast<std::size_t>(oy * g.stride) * g.in_width +
-                                  static_cast<std::size_t>(ox) * g.stride;
-        for (int ky = 0; ky < k; ++ky, src += g.in_width, dst += k) {
+        const std::uint8_t* src = corner + c * plane;
+        for (int ky = 0; ky < k; ++ky, src += width, dst += k) {
           for (int kx = 0; kx < k; ++kx) dst[kx] = scale * static_cast<Scalar>(src[kx]);
         }
       }
     }
+  }
+}
+
+}  // namespace
+
+template <typename Scalar>
+void im2col_planar_u8(const ConvGeometry& g, const std::uint8_t* in, int batch, Scalar scale, Scalar* patches) {
+  switch (g.kernel) {
+    case 8:  // the paper's conv1
+      im2col_planar_u8_impl<8>(g, in, batch, scale, patches);
+      break;
+    case 4:
+      im2col_planar_u8_impl<4>(g, in, batch, scale, patches);
+      break;
+    default:
+      im2col_planar_u8_impl<0>(g, in, batch, scale, patches);
+      break;
   }
 }
 

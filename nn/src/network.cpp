@@ -60,6 +60,25 @@ int split_range(int parts, Index total, Body&& body) {
 // Threads worth using for `macs` multiply-adds.
 int team_for(int team, double macs) { return macs >= kParallelMinMacs ? team : 1; }
 
+// The sample chunks of a conv layer's lowering for a batch of n: at most max_chunk samples each
+// (the workspace's scratch size), sizes within one sample of each other, and, when the layer is
+// split across a team, a multiple of the team size of them so that every thread gets the same
+// number of samples (a tail chunk left one thread idle while the other finished).
+struct Chunks {
+  Index n = 0;
+  Index count = 1;
+  bool parallel = false;
+  [[nodiscard]] Index begin(Index c) const { return n * c / count; }
+  [[nodiscard]] Index size(Index c) const { return begin(c + 1) - begin(c); }
+};
+
+Chunks chunks_for(Index n, Index max_chunk, int team, double macs) {
+  Chunks ch{.n = n, .count = (n + max_chunk - 1) / max_chunk};
+  ch.parallel = team > 1 && n > 1 && macs >= kParallelMinMacs;
+  if (ch.parallel) ch.count = std::min(n, (ch.count + team - 1) / team * team);
+  return ch;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -247,21 +266,20 @@ void BasicNetwork<Scalar>::forward(BasicWorkspace<Scalar>& ws, std::span<const s
     const LayerInfo& info = layers[i];
     const Index rows = info.in_dim + 1;
     const Index loc = info.locations;
-    const Index chunk = ws.chunk_samples_[i];
-    const Index chunks = (n + chunk - 1) / chunk;
     const auto weights = layer_params(i);
     const std::uint8_t* obs_in = obs.data();
     const Scalar* act_in = i > 0 ? ws.conv_out_[i - 1].data() : nullptr;
     const Index in_per_sample = info.conv.in_size();
     const int team = team_size;
-    [[maybe_unused]] const bool parallel_worthwhile =
-        team > 1 && chunks > 1 && info.macs_per_sample() * static_cast<double>(n) >= kParallelMinMacs;
+    const Chunks ch = chunks_for(n, ws.chunk_samples_[i], team, info.macs_per_sample() * static_cast<double>(n));
+    const Index chunks = ch.count;
+    [[maybe_unused]] const bool parallel_worthwhile = ch.parallel;
     // Lower and multiply chunk by chunk while the chunk's patches are in cache. Training keeps all
     // patches (the K-FAC A side and the weight-gradient input); inference reuses per-thread scratch.
     XACKTR_NN_PARALLEL_CHUNKS
     for (Index c = 0; c < chunks; ++c) {
-      const Index s0 = c * chunk;
-      const Index ns = std::min(chunk, n - s0);
+      const Index s0 = ch.begin(c);
+      const Index ns = ch.size(c);
       Scalar* patches = training ? ws.patches_[i].data() + s0 * loc * rows
                                  : ws.scratch_[static_cast<std::size_t>(detail::thread_index())].data();
       if (i == 0) {
@@ -383,17 +401,16 @@ void BasicNetwork<Scalar>::backward(BasicWorkspace<Scalar>& ws, std::span<const 
     // Patch gradients and their col2im chunk by chunk (in cache, never the whole K x N*L matrix).
     const LayerInfo& below = layers[i - 1];
     const Index loc = info.locations;
-    const Index chunk = ws.chunk_samples_[i];
-    const Index chunks = (n + chunk - 1) / chunk;
     const Index below_per_sample = static_cast<Index>(below.out_dim) * below.locations;
     const auto weights_t = layer_params(i).leftCols(info.in_dim).transpose();
     const int team = team_size;
-    [[maybe_unused]] const bool parallel_worthwhile =
-        team > 1 && chunks > 1 && info.macs_per_sample() * static_cast<double>(n) >= kParallelMinMacs;
+    const Chunks ch = chunks_for(n, ws.chunk_samples_[i], team, info.macs_per_sample() * static_cast<double>(n));
+    const Index chunks = ch.count;
+    [[maybe_unused]] const bool parallel_worthwhile = ch.parallel;
     XACKTR_NN_PARALLEL_CHUNKS
     for (Index c = 0; c < chunks; ++c) {
-      const Index s0 = c * chunk;
-      const Index ns = std::min(chunk, n - s0);
+      const Index s0 = ch.begin(c);
+      const Index ns = ch.size(c);
       MatrixMap<Scalar> g_patches(ws.scratch_[static_cast<std::size_t>(detail::thread_index())].data(), info.in_dim,
                                   ns * loc);
       g_patches.noalias() = weights_t * g_out.middleCols(s0 * loc, ns * loc);

@@ -58,14 +58,15 @@ TEST(Im2col, InterleavedTimesWeightsIsTheDirectConvolution) {
   for (std::size_t i = 0; i < want.size(); ++i) EXPECT_NEAR(out.data()[i], want[i], 1e-12) << i;
 }
 
-TEST(Im2col, PlanarUint8UsesChannelRowColumnOrderAndScales) {
-  const ConvGeometry g{2, 9, 8, 4, 3, 1};
-  const int batch = 2;
-  Rng rng(4);
+template <typename Scalar>
+void check_planar_u8(const ConvGeometry& g, int batch, std::uint64_t seed) {
+  Rng rng(seed);
   std::vector<std::uint8_t> in(static_cast<std::size_t>(batch * g.in_size()));
   for (auto& b : in) b = static_cast<std::uint8_t>(rng.uniform_below(256));
-  Mat p = patches_with_ones(g, batch);
-  im2col_planar_u8<double>(g, in.data(), batch, 0.5, p.data());
+  using M = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+  M p = patches_with_ones(g, batch).cast<Scalar>();
+  const Scalar scale = Scalar{1} / Scalar{255};
+  im2col_planar_u8<Scalar>(g, in.data(), batch, scale, p.data());
   for (int n = 0; n < batch; ++n)
     for (int oy = 0; oy < g.out_height(); ++oy)
       for (int ox = 0; ox < g.out_width(); ++ox)
@@ -75,9 +76,20 @@ TEST(Im2col, PlanarUint8UsesChannelRowColumnOrderAndScales) {
               const std::size_t src = static_cast<std::size_t>(
                   ((n * g.in_channels + c) * g.in_height + oy * g.stride + ky) * g.in_width + ox * g.stride + kx);
               const Eigen::Index col = (n * g.out_height() + oy) * g.out_width() + ox;
-              ASSERT_EQ(p((c * g.kernel + ky) * g.kernel + kx, col), 0.5 * in[src]);
+              ASSERT_EQ(p((c * g.kernel + ky) * g.kernel + kx, col), scale * static_cast<Scalar>(in[src]))
+                  << "kernel " << g.kernel << " sample " << n << " at " << ox << "," << oy << " c" << c;
             }
   EXPECT_TRUE(p.row(g.patch_size()).isOnes());
+}
+
+// Every kernel width the lowering specialises (8: the paper's conv1, 4) and the generic one.
+TEST(Im2col, PlanarUint8UsesChannelRowColumnOrderAndScales) {
+  check_planar_u8<double>({2, 9, 8, 4, 3, 1}, 2, 4);
+  check_planar_u8<float>({2, 9, 8, 4, 3, 1}, 2, 5);
+  check_planar_u8<double>({4, 20, 24, 8, 4, 1}, 2, 6);  // conv1's 8x8 stride 4, on a small frame
+  check_planar_u8<float>({4, 20, 24, 8, 4, 1}, 3, 7);
+  check_planar_u8<double>({3, 7, 9, 3, 2, 1}, 2, 8);
+  check_planar_u8<float>({1, 6, 6, 5, 1, 1}, 1, 9);
 }
 
 // <im2col(x), q> == <x, col2im(q)> for random x, q: col2im is exactly the adjoint.
