@@ -150,6 +150,7 @@ std::optional<std::vector<int>> CartSolver::plan(emu::Env& env, std::uint64_t se
   // Finished games (a terminal that is neither a time limit nor a lost life) compete for the plan.
   std::vector<std::uint8_t> finished_actions;
   double finished_score = -std::numeric_limits<double>::infinity();
+  std::size_t finished_at_steps = 0;
 
   std::vector<double> cumulative;
   std::vector<Cell*> cells;
@@ -157,6 +158,7 @@ std::optional<std::vector<int>> CartSolver::plan(emu::Env& env, std::uint64_t se
   std::deque<Pending> pending;
   const auto num_choices = static_cast<std::uint64_t>(options_.actions.size());
   const auto random_action = [&] { return options_.actions[static_cast<std::size_t>(rng.uniform_below(num_choices))]; };
+  double top_score = 0.0;  // best archived score so far
   bool done = false;
   while (!done && stats_.iterations < options_.max_iterations && stats_.steps < options_.max_search_steps) {
     ++stats_.iterations;
@@ -211,6 +213,7 @@ std::optional<std::vector<int>> CartSolver::plan(emu::Env& env, std::uint64_t se
         if (score > finished_score || (score == finished_score && actions.size() < finished_actions.size())) {
           finished_score = score;
           finished_actions = actions;
+          finished_at_steps = stats_.steps;
         }
         pending.clear();
         break;
@@ -227,6 +230,10 @@ std::optional<std::vector<int>> CartSolver::plan(emu::Env& env, std::uint64_t se
       while (!pending.empty() && pending.front().step + options_.survive_steps <= s) {
         if (!pending.front().snapshot.empty()) {
           const double committed = pending.front().score;
+          if (committed > top_score) {
+            top_score = committed;
+            stats_.best_score_at_steps = stats_.steps;
+          }
           archive_cell(pending.front(), actions);
           if (committed >= options_.target_score) done = true;
         }
@@ -249,6 +256,7 @@ std::optional<std::vector<int>> CartSolver::plan(emu::Env& env, std::uint64_t se
     chosen = &finished_actions;
     best_score = finished_score;
   }
+  if (chosen == &finished_actions) stats_.best_score_at_steps = finished_at_steps;
   stats_.best_score = best_score;
   stats_.plan_steps = chosen->size();
   if (!(best_score > 0.0) || chosen->empty()) return std::nullopt;

@@ -237,7 +237,7 @@ TEST(ExpertCartSolver, ParsesCellLists) {
 // The hello cartridge (a coin that reappears elsewhere whenever it is taken, no goal, no lives):
 // the default cells (x / 8, y / 8, score) keep each score level apart, and the search collects
 // coins far faster than chance.
-TEST(ExpertCartSolver, CollectsCoinsOnTheHelloCartridge) {
+TEST(ExpertCartSolver, CollectsCoinsOnTheHelloCartridgeNotUnderTsan) {
   const DatasetMeta meta = make_meta("cart:hello", {}, emu::PreprocessConfig{});
   CartSolverOptions options = default_cart_solver_options(make_dataset_env(meta, "test")->spec());
   ASSERT_EQ(options.cell.size(), 3U);
@@ -256,6 +256,37 @@ TEST(ExpertCartSolver, CollectsCoinsOnTheHelloCartridge) {
   EXPECT_GE(t.total_reward(), 60.0);  // 6 coins
   EXPECT_EQ(t.steps(), solver.last_stats().plan_steps);
   const auto replayed = verify_dataset(decode_dataset(encode_dataset(d), "hello.xexp"), "hello.xexp");
+  EXPECT_EQ(replayed.steps, t.steps());
+}
+
+// The montezuma-like cartridge (docs/montezuma-like.md): the first key (100 points, red key count
+// in inventory bits 0-1) lies in the start room behind a ladder, a rope jump, a drop, a second
+// ladder and a rolling skull. The search finds it in about 2k-15k agent steps (seeds 1-6), and the
+// recorded route keeps all five lives and replays.
+TEST(ExpertCartSolver, TakesTheFirstKeyOnTheMontezumaLikeCartridgeNotUnderTsan) {
+  const DatasetMeta meta = make_meta("cart:montezuma-like", {}, emu::PreprocessConfig{});
+  auto env = make_dataset_env(meta, "test");
+  CartSolverOptions options = default_cart_solver_options(env->spec());
+  EXPECT_EQ(options.room_info, "room");
+  EXPECT_EQ(options.lives_info, "lives");
+  options.max_search_steps = 40000;
+  options.target_score = 100.0;
+  CartSolver solver(meta, options);
+  RouteSolveOptions solve;
+  solve.episodes = 1;
+  solve.max_failures = 0;
+  const ExpertDataset d = solve_route_dataset(meta, solver, solve);
+  ASSERT_EQ(d.trajectories.size(), 1U);
+  const Trajectory& t = d.trajectories[0];
+  EXPECT_TRUE(solver.last_stats().target_reached);
+  EXPECT_GE(t.total_reward(), 100.0);
+  for (const std::uint8_t f : t.flags) EXPECT_EQ(f & kStepLifeLost, 0);
+  env->reset(t.seed);
+  const std::int64_t lives = emu::info_value(*env, "lives");
+  for (const std::uint8_t a : t.actions) (void)env->step(a);
+  EXPECT_EQ(emu::info_value(*env, "lives"), lives);
+  EXPECT_TRUE(emu::info_value(*env, "score") >= 100 || (emu::info_value(*env, "inventory") & 3) != 0);
+  const auto replayed = verify_dataset(decode_dataset(encode_dataset(d), "mz.xexp"), "mz.xexp");
   EXPECT_EQ(replayed.steps, t.steps());
 }
 

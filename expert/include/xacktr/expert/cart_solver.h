@@ -52,12 +52,13 @@ struct CartSolverOptions {
 struct CartSolverStats {
   std::size_t cells = 0;
   int iterations = 0;
-  std::size_t steps = 0;       // agent steps taken while searching
-  std::size_t deaths = 0;      // explorations ended by a lost life or game over
-  double best_score = 0.0;     // of the plan
-  std::size_t plan_steps = 0;  // length of the plan
-  std::size_t rooms = 0;       // distinct room_info values in the archive (0 without room_info)
-  std::size_t plan_rooms = 0;  // distinct room_info values along the plan (recounted on replay)
+  std::size_t steps = 0;                // agent steps taken while searching
+  std::size_t deaths = 0;               // explorations ended by a lost life or game over
+  double best_score = 0.0;              // of the plan
+  std::size_t best_score_at_steps = 0;  // search steps taken when best_score was first archived
+  std::size_t plan_steps = 0;           // length of the plan
+  std::size_t rooms = 0;                // distinct room_info values in the archive (0 without room_info)
+  std::size_t plan_rooms = 0;           // distinct room_info values along the plan (recounted on replay)
   bool target_reached = false;
 };
 
