@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <functional>
 #include <set>
 #include <string>
@@ -14,8 +15,10 @@
 
 #include "xacktr/core/hash.h"
 #include "xacktr/core/rng.h"
+#include "xacktr/emu/cartridge.h"
 #include "xacktr/emu/console_env.h"
 #include "xacktr/emu/console_input.h"
+#include "xacktr/emu/console_machine.h"
 #include "xacktr/emu/registry.h"
 
 namespace xacktr::emu {
@@ -25,7 +28,7 @@ constexpr int kModeGround = 0;
 constexpr int kModeClimb = 1;
 constexpr int kModeRope = 2;
 constexpr int kModeDying = 5;
-constexpr int kRooms = 9;
+constexpr int kRooms = 12;
 
 int action_id(std::string_view name) {
   for (int i = 0; i < kConsoleActions; ++i) {
@@ -475,6 +478,55 @@ TEST(MontezumaLike, SeedsChangeTheLaserPhaseAndSkullsOnly) {
     skulls.insert(info_value(*env, "skull_x"));
   }
   EXPECT_GE(skulls.size(), 4U);
+}
+
+}  // namespace
+}  // namespace xacktr::emu
+
+namespace xacktr::emu {
+namespace {
+
+std::uint16_t info_address(const Cartridge& cart, std::string_view name) {
+  for (const CartInfoField& f : cart.info) {
+    if (f.name == name) return f.address;
+  }
+  ADD_FAILURE() << "no info " << name;
+  return 0;
+}
+
+// The `warp` RAM hook teleports to each room: every room draws its own picture within one frame,
+// and the player stands there. With MLT_SCREENSHOT_DIR set it also writes room-NN.ppm files (the
+// docs' screenshots: docs/montezuma-like.md says how to make the PNGs).
+TEST(MontezumaLike, EveryRoomDrawsItsOwnPictureWithinAFrame) {
+  const Cartridge cart = load_cartridge(resolve_cart("montezuma-like"));
+  ConsoleMachine machine(cart);
+  machine.power_on(1);
+  machine.run_frame(0);
+  const std::uint16_t warp = info_address(cart, "warp");
+  const std::uint16_t room = info_address(cart, "room");
+  const std::uint16_t mode = info_address(cart, "mode");
+  const char* dir = std::getenv("MLT_SCREENSHOT_DIR");
+  std::set<std::uint64_t> pictures;
+  for (int r = 0; r < kRooms; ++r) {
+    machine.poke_ram(warp, static_cast<std::uint8_t>(r + 1));
+    machine.run_frame(0);
+    EXPECT_LT(machine.last_frame_busy_cycles(), 20000U) << r;
+    for (int i = 0; i < 3; ++i) machine.run_frame(0);
+    EXPECT_EQ(machine.peek(room), r);
+    EXPECT_EQ(machine.peek(warp), 0);
+    EXPECT_EQ(machine.peek(mode), kModeGround) << "room " << r << " spawn is on a floor";
+    EXPECT_EQ(machine.peek(0x2040), machine.peek(info_address(cart, "x"))) << "the player sprite follows x";
+    const std::span<const std::uint8_t> rgb(machine.picture(), 160U * 192U * 3U);
+    pictures.insert(hash64(rgb));
+    if (dir != nullptr) {
+      char name[32];
+      std::snprintf(name, sizeof name, "/room-%02d.ppm", r);
+      std::ofstream out(std::string(dir) + name, std::ios::binary);
+      out << "P6\n160 192\n255\n";
+      out.write(reinterpret_cast<const char*>(rgb.data()), static_cast<std::streamsize>(rgb.size()));
+    }
+  }
+  EXPECT_EQ(pictures.size(), static_cast<std::size_t>(kRooms));
 }
 
 }  // namespace

@@ -25,6 +25,7 @@ unsigned char mode; /* MODE_* */
 unsigned char skull_x;
 unsigned char laser_on;
 unsigned long taken; /* bit i: object i (rooms.h) collected or opened */
+unsigned char warp;  /* test hook, never written by the game: a RAM poke of room + 1 teleports */
 
 #define MODE_GROUND 0
 #define MODE_CLIMB 1
@@ -49,8 +50,22 @@ unsigned long taken; /* bit i: object i (rooms.h) collected or opened */
 #define F_ITEM 32
 #define F_DOOR 64
 
-#define SPR_PLAYER 0
-#define SPR_SKULL 1
+/* Registers by constant address: cc65 2.19 -O miscompiled indexed writes through XC_SPR_X[...]
+ * (it reused a pointer whose high byte it had not set), so every register write here is a plain
+ * absolute store. */
+#define REG(addr) (*(volatile unsigned char*)(addr))
+#define PLAYER_X REG(0x2040)
+#define PLAYER_Y REG(0x2048)
+#define PLAYER_TILE REG(0x2050)
+#define PLAYER_ATTR REG(0x2058)
+#define PLAYER_COLOR REG(0x2060)
+#define SKULL_X REG(0x2041)
+#define SKULL_Y REG(0x2049)
+#define SKULL_TILE REG(0x2051)
+#define SKULL_ATTR REG(0x2059)
+#define SKULL_COLOR REG(0x2061)
+#define BGPAL(v) REG(0x2020 + (v))
+#define SPRPAL(v) REG(0x2030 + (v))
 #define TILE_STAND 128
 #define TILE_WALK 130
 #define TILE_CLIMB 132
@@ -151,15 +166,15 @@ static void draw_room(void) {
     *out = object_tile[n];
     if (tile_flags[object_tile[n]] & F_DOOR) out[XC_MAP_STRIDE] = object_tile[n];
   }
-  XC_BGPAL[1] = room_brick[room][0];
-  XC_BGPAL[2] = room_brick[room][1];
-  XC_BGPAL[3] = room_brick[room][2];
+  BGPAL(1) = room_brick[room][0];
+  BGPAL(2) = room_brick[room][1];
+  BGPAL(3) = room_brick[room][2];
 }
 
 static void reset_skull(void) {
   skull_active = skull_floor[room] != 0;
   if (!skull_active) {
-    XC_SPR_ATTR[SPR_SKULL] = 0;
+    SKULL_ATTR = 0;
     skull_x = 0;
     return;
   }
@@ -167,8 +182,8 @@ static void reset_skull(void) {
   skull_x = skull_min[room] + (random8() & 15);
   if (skull_x > skull_max[room]) skull_x = skull_max[room];
   skull_dx = (random8() & 1) ? 1 : -1;
-  XC_SPR_Y[SPR_SKULL] = skull_y;
-  XC_SPR_COLOR[SPR_SKULL] = XC_RGB(3, 3, 3);
+  SKULL_Y = skull_y;
+  SKULL_COLOR = XC_RGB(3, 3, 3);
 }
 
 static void enter_room(unsigned char next) {
@@ -315,7 +330,7 @@ static void die(void) {
   if (lives == 0) {
     game_over = 1;
     mode = MODE_OVER;
-    XC_SPR_COLOR[SPR_PLAYER] = XC_RGB(1, 1, 1);
+    PLAYER_COLOR = XC_RGB(1, 1, 1);
     return;
   }
   mode = MODE_DYING;
@@ -334,7 +349,7 @@ static void respawn(void) {
   jump_frame = 0;
   rope_cooldown = 0;
   entry_pending = 0;
-  XC_SPR_COLOR[SPR_PLAYER] = XC_RGB(3, 3, 3);
+  PLAYER_COLOR = XC_RGB(3, 3, 3);
 }
 
 static void land(void) {
@@ -505,35 +520,35 @@ static void update_skull(void) {
   skull_x += skull_dx;
   if (skull_x <= skull_min[room]) skull_dx = 1;
   if (skull_x >= skull_max[room]) skull_dx = -1;
-  XC_SPR_X[SPR_SKULL] = skull_x;
-  XC_SPR_TILE[SPR_SKULL] = (skull_x & 4) ? TILE_SKULL + 2 : TILE_SKULL;
-  XC_SPR_ATTR[SPR_SKULL] = XC_ATTR_VISIBLE | (skull_dx < 0 ? XC_ATTR_HFLIP : 0);
+  SKULL_X = skull_x;
+  SKULL_TILE = (skull_x & 4) ? TILE_SKULL + 2 : TILE_SKULL;
+  SKULL_ATTR = XC_ATTR_VISIBLE | (skull_dx < 0 ? XC_ATTR_HFLIP : 0);
 }
 
 static void update_lasers(void) {
   unsigned char on = (timer & 0x40) == 0;
   if (on == laser_on) return;
   laser_on = on;
-  XC_BGPAL[8] = on ? XC_RGB(3, 0, 3) : XC_RGB(0, 0, 0);
+  BGPAL(8) = on ? XC_RGB(3, 0, 3) : XC_RGB(0, 0, 0);
 }
 
 static void draw_player(void) {
   unsigned char tile = TILE_STAND;
   if (mode == MODE_CLIMB || mode == MODE_ROPE) {
     tile = TILE_CLIMB;
-    XC_SPR_ATTR[SPR_PLAYER] = XC_ATTR_VISIBLE | ((anim & 8) ? XC_ATTR_HFLIP : 0);
+    PLAYER_ATTR = XC_ATTR_VISIBLE | ((anim & 8) ? XC_ATTR_HFLIP : 0);
   } else {
     if (mode == MODE_JUMP || mode == MODE_FALL) {
       tile = TILE_JUMP;
     } else if (anim & 4) {
       tile = TILE_WALK;
     }
-    XC_SPR_ATTR[SPR_PLAYER] = XC_ATTR_VISIBLE | facing;
+    PLAYER_ATTR = XC_ATTR_VISIBLE | facing;
   }
-  if (mode == MODE_DYING) XC_SPR_ATTR[SPR_PLAYER] = (dying & 4) ? XC_ATTR_VISIBLE | XC_ATTR_VFLIP : 0;
-  XC_SPR_TILE[SPR_PLAYER] = tile;
-  XC_SPR_X[SPR_PLAYER] = player_x;
-  XC_SPR_Y[SPR_PLAYER] = player_y;
+  if (mode == MODE_DYING) PLAYER_ATTR = (dying & 4) ? XC_ATTR_VISIBLE | XC_ATTR_VFLIP : 0;
+  PLAYER_TILE = tile;
+  PLAYER_X = player_x;
+  PLAYER_Y = player_y;
 }
 
 /* ---- start-up --------------------------------------------------------------------------------- */
@@ -542,11 +557,11 @@ static void setup(void) {
       XC_RGB(0, 0, 0), XC_RGB(2, 1, 0), XC_RGB(1, 0, 0), XC_RGB(3, 2, 1), XC_RGB(3, 2, 0), XC_RGB(3, 3, 1),
       XC_RGB(3, 1, 0), XC_RGB(3, 3, 0), XC_RGB(3, 0, 3), XC_RGB(3, 3, 3), XC_RGB(3, 0, 0), XC_RGB(0, 1, 3),
       XC_RGB(0, 3, 0), XC_RGB(0, 3, 3), XC_RGB(1, 1, 1), XC_RGB(2, 2, 2)};
-  for (i = 0; i < 16; ++i) XC_BGPAL[i] = bg_colors[i];
-  XC_SPRPAL[2] = XC_RGB(3, 2, 1); /* skin */
-  XC_SPRPAL[3] = XC_RGB(2, 1, 0); /* hat */
-  XC_SPRPAL[4] = XC_RGB(0, 1, 2); /* trousers */
-  XC_SPRPAL[5] = XC_RGB(1, 0, 0); /* skull eyes */
+  for (i = 0; i < 16; ++i) REG(0x2020 + i) = bg_colors[i];
+  SPRPAL(2) = XC_RGB(3, 2, 1); /* skin */
+  SPRPAL(3) = XC_RGB(2, 1, 0); /* hat */
+  SPRPAL(4) = XC_RGB(0, 1, 2); /* trousers */
+  SPRPAL(5) = XC_RGB(1, 0, 0); /* skull eyes */
   XC_MAPBASE = XC_MAP_PAGE;
   XC_TILEBASE = (unsigned char)((unsigned int)tiles >> 8);
   XC_SPRBASE = (unsigned char)((unsigned int)tiles >> 8);
@@ -565,8 +580,8 @@ static void setup(void) {
   tile_flags['B'] = F_SOLID | F_DOOR;
   tile_flags['G'] = F_SOLID | F_DOOR;
 
-  rng = XC_SEED[0] | ((unsigned int)XC_SEED[1] << 8);
-  rng ^= XC_SEED[2] | ((unsigned int)XC_SEED[3] << 8);
+  rng = REG(0x2004) | ((unsigned int)REG(0x2005) << 8);
+  rng ^= REG(0x2006) | ((unsigned int)REG(0x2007) << 8);
   if (rng == 0) rng = 0xACE1u;
   timer = random8();
   laser_on = 2; /* forces the first palette write */
@@ -584,7 +599,7 @@ static void setup(void) {
   respawn_x = player_x;
   respawn_y = player_y;
   respawn_mode = MODE_GROUND;
-  XC_SPR_COLOR[SPR_PLAYER] = XC_RGB(3, 3, 3);
+  PLAYER_COLOR = XC_RGB(3, 3, 3);
   enter_room(1);
   entry_pending = 0;
   draw_player();
@@ -600,6 +615,13 @@ void main(void) {
     if (mode == MODE_OVER) {
       xc_wait_frame();
       continue;
+    }
+    if (warp != 0 && warp <= ROOM_COUNT && mode < MODE_DYING) {
+      player_x = room_spawn_x[warp - 1];
+      player_y = room_spawn_y[warp - 1];
+      mode = MODE_GROUND;
+      enter_room(warp - 1);
+      warp = 0;
     }
     if (mode == MODE_DYING) {
       if (--dying == 0) respawn();
