@@ -270,7 +270,7 @@ double by_value_frames(const Options& o, MakeQueue make, Push push, PopFn pop) {
 
 std::vector<Row> frame_rows(const Options& o) {
   std::vector<Row> rows;
-  add(rows, {kLimitGroup, "memcpy into the pool only, 1 thread (cache-resident; the old limit)", memcpy_only(o)});
+  add(rows, {kLimitGroup, "memcpy into the pool only, 1 thread (cache-resident, old limit)", memcpy_only(o)});
   add(rows, {kLimitGroup, "1 thread: memcpy into the slot, then read it", one_thread_copy_and_read(o)});
   const double limit = two_thread_limit(o);
   Row limit_row{kLimitGroup, kTwoThreadLimit, limit};

@@ -2,6 +2,7 @@
 // that compare like with like: spinning waits (try_* + the common backoff), blocking waits (the
 // waiting thread sleeps in the kernel), batches, and multi-producer/multi-consumer queues.
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -35,6 +36,9 @@ const char* const kSpinGroup = "SPSC, spinning waits: try_* + the common backoff
 const char* const kBlockGroup = "SPSC, blocking waits: the waiting thread sleeps in the kernel";
 const char* const kBatchGroup = "SPSC batches of 32, try_* + backoff (ratio to the best spinning single-item peer)";
 const char* const kMpmcGroup = "MPMC queues, 1 producer + 1 consumer";
+const char* const kOneThreadGroup =
+    "one thread: push then pop, M pairs/s (the instruction cost of an operation pair, no cross-core traffic; "
+    "best of 1000-pair batches, robust to load)";
 
 // A queue adapter: push(q, uint64_t) / pop(q) -> uint64_t on the right threads.
 template <typename MakeQueue, typename Push, typename Pop>
@@ -57,6 +61,28 @@ double throughput(const Options& o, MakeQueue make, Push push, Pop pop) {
     best = std::max(best, static_cast<double>(o.items) / s / 1e6);
   }
   return best;
+}
+
+// One thread alternating push and pop on an empty queue: what the operations cost when nothing
+// crosses cores (publication instructions, bookkeeping). Best 1000-pair batch, million pairs/s.
+template <typename MakeQueue, typename Push, typename Pop>
+double one_thread_pairs(const Options& o, MakeQueue make, Push push, Pop pop) {
+  constexpr std::uint64_t kBatch = 1000;
+  auto q = make();
+  double best = 0.0;
+  std::uint64_t sum = 0;
+  const std::uint64_t batches = std::max<std::uint64_t>(2, o.items / kBatch / 4);
+  for (std::uint64_t b = 0; b < batches; ++b) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::uint64_t i = 0; i < kBatch; ++i) {
+      push(*q, i);
+      sum += pop(*q);
+    }
+    best = std::max(best, static_cast<double>(kBatch) / seconds_since(t0));
+  }
+  if (sum != batches * (kBatch * (kBatch - 1) / 2)) std::exit(1);
+  g_last_cpu_percent = 100.0;
+  return best / 1e6;
 }
 
 template <typename Q>
@@ -196,7 +222,7 @@ std::vector<Row> throughput_rows(const Options& o) {
              throughput(o, spsc(WaitMode::kParkPortable), blocking_push, blocking_pop), true});
 #if defined(XACKTR_HAVE_READERWRITERQUEUE)
   add(rows,
-      {kBlockGroup, "moodycamel::BlockingReaderWriterCircularBuffer wait_enqueue/wait_dequeue",
+      {kBlockGroup, "moodycamel::BlockingReaderWriterCircularBuffer wait_*",
        throughput(
            o, [&] { return std::make_unique<moodycamel::BlockingReaderWriterCircularBuffer<std::uint64_t>>(cap); },
            [](auto& q, std::uint64_t v) { q.wait_enqueue(v); },
@@ -208,7 +234,7 @@ std::vector<Row> throughput_rows(const Options& o) {
   // BlockingReaderWriterQueue blocks only the consumer: a full queue makes the producer spin.
   static const std::size_t brwq_request = rwq_request_for<moodycamel::BlockingReaderWriterQueue<std::uint64_t>>(cap);
   add(rows,
-      {kBlockGroup, "moodycamel::BlockingReaderWriterQueue try_enqueue+backoff/wait_dequeue",
+      {kBlockGroup, "moodycamel::BlockingReaderWriterQueue try_enqueue/wait_dequeue",
        throughput(
            o, [&] { return std::make_unique<moodycamel::BlockingReaderWriterQueue<std::uint64_t>>(brwq_request); },
            [](auto& q, std::uint64_t v) {
@@ -273,6 +299,52 @@ std::vector<Row> throughput_rows(const Options& o) {
 #else
   add(rows, {kMpmcGroup, "moodycamel::ConcurrentQueue", 0.0, false, "skipped: libconcurrentqueue-dev not found"});
 #endif
+
+  // One thread: the operation cost without cross-core traffic.
+  add(rows, {kOneThreadGroup, "xacktr SpscRing kSpin try_push + try_pop",
+             one_thread_pairs(o, spsc(WaitMode::kSpin), try_push, try_pop), true});
+  add(rows, {kOneThreadGroup, "xacktr SpscRing kPark push + pop (release + waiter check)",
+             one_thread_pairs(o, spsc(WaitMode::kPark), blocking_push, blocking_pop), true});
+  add(rows, {kOneThreadGroup, "xacktr SpscRing kParkPortable push + pop (2 x xchg + check)",
+             one_thread_pairs(o, spsc(WaitMode::kParkPortable), blocking_push, blocking_pop), true});
+  add(rows, {kOneThreadGroup, "xacktr MpmcRing kPark push + pop",
+             one_thread_pairs(o, mpmc(WaitMode::kPark), blocking_push, blocking_pop), true});
+#if defined(XACKTR_HAVE_READERWRITERQUEUE)
+  add(rows, {kOneThreadGroup, "moodycamel::ReaderWriterQueue try_enqueue + try_dequeue",
+             one_thread_pairs(
+                 o, [&] { return std::make_unique<moodycamel::ReaderWriterQueue<std::uint64_t>>(rwq_request); },
+                 [](auto& q, std::uint64_t v) { (void)q.try_enqueue(v); },
+                 [](auto& q) {
+                   std::uint64_t v = 0;
+                   (void)q.try_dequeue(v);
+                   return v;
+                 })});
+  add(rows,
+      {kOneThreadGroup, "moodycamel::BlockingReaderWriterCircularBuffer wait_*",
+       one_thread_pairs(
+           o, [&] { return std::make_unique<moodycamel::BlockingReaderWriterCircularBuffer<std::uint64_t>>(cap); },
+           [](auto& q, std::uint64_t v) { q.wait_enqueue(v); },
+           [](auto& q) {
+             std::uint64_t v = 0;
+             q.wait_dequeue(v);
+             return v;
+           })});
+#endif
+#if defined(XACKTR_HAVE_BOOST_LOCKFREE)
+  add(rows, {kOneThreadGroup, "boost::lockfree::spsc_queue push + pop",
+             one_thread_pairs(
+                 o, [&] { return std::make_unique<boost::lockfree::spsc_queue<std::uint64_t>>(cap); },
+                 [](auto& q, std::uint64_t v) { (void)q.push(v); },
+                 [](auto& q) {
+                   std::uint64_t v = 0;
+                   (void)q.pop(v);
+                   return v;
+                 })});
+#endif
+  add(rows, {kOneThreadGroup, "std::mutex + condition_variable queue",
+             one_thread_pairs(
+                 o, [&] { return std::make_unique<MutexQueue<std::uint64_t>>(cap); },
+                 [](auto& q, std::uint64_t v) { q.push(v); }, [](auto& q) { return q.pop(); })});
   return rows;
 }
 
