@@ -1,1 +1,1 @@
-xacktr_add_bench(kfac_bench kfac_bench.cpp DEPS xacktr::kfac)
+xacktr_add_bench(kfac_bench kfac_bench.cpp DEPS xacktr::runtime)

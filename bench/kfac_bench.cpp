@@ -1,12 +1,18 @@
-// Cost of one full K-FAC update on the paper's layer shapes (4x84x84 input, batch 640 = 32 envs x
-// 20 steps), with random data, split by phase, against one plain momentum-SGD update of the same
-// parameters in the same run:
-//   statistics accumulation (A/G covariances and running averages, all layers),
-//   preconditioner refresh (per layer; exact-damping eigendecomposition vs factored-damping
-//   Cholesky), amortized over refresh_interval_updates,
-//   preconditioning + trust region + momentum (KfacOptimizer::step).
-// Forward/backward passes are the nn bench's business. Times are thread CPU seconds (median).
-// Usage: kfac_bench [--batch N] [--repeats R] [--interval I] [--no-eigen-fc]
+// Cost of K-FAC on the paper's network (4x84x84 input, 18 actions, batch 640 = 32 envs x 20
+// steps), two parts:
+// 1. (default) Full learner updates side by side in one run: runtime::Learner::update (forward,
+//    sampled-Fisher pass on the statistics subset, statistics, A2C backward, K-FAC step with the
+//    amortized background refresh) against a plain momentum-SGD learner update (forward, A2C
+//    backward, SGD step) on the same network, threads and rollout, split by phase, as a ratio,
+//    and against the PyTorch K-FAC anchor of issue 6 (2.9 s per update on this machine).
+//    Wall seconds per phase (median over the timed updates) and process CPU seconds per update
+//    (all threads: network threads and the refresh worker; run with OMP_WAIT_POLICY=passive so
+//    spinning idle OpenMP workers do not count).
+// 2. (--layers) The optimizer alone with random data, per layer: statistics, refresh with exact
+//    (eigen) vs factored (Cholesky) damping, preconditioning; thread CPU seconds (median).
+// Usage: kfac_bench [--updates N] [--warmup W] [--threads T] [--full-stats] [--fraction F]
+//                   [--stride S] [--stats-interval K] [--layers [--batch N] [--repeats R]
+//                   [--interval I] [--no-eigen-fc]]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -15,8 +21,16 @@
 #include <string>
 #include <vector>
 
+#include <chrono>
+
 #include "xacktr/core/rng.h"
 #include "xacktr/kfac/kfac_optimizer.h"
+#include "xacktr/nn/architecture.h"
+#include "xacktr/nn/losses.h"
+#include "xacktr/nn/network.h"
+#include "xacktr/runtime/learner.h"
+#include "xacktr/runtime/rollout.h"
+#include "xacktr/runtime/train_config.h"
 
 using xacktr::Rng;
 using namespace xacktr::kfac;
@@ -29,6 +43,22 @@ double now_seconds() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double wall_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
 }
 
 template <typename F>
@@ -67,24 +97,7 @@ RowMatrixXf noise_rows(Rng& rng, Eigen::Index rows, Eigen::Index cols, float sca
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  int batch = 640, repeats = 3, interval = 10;
-  bool eigen_fc = true;
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--batch" && i + 1 < argc)
-      batch = std::stoi(argv[++i]);
-    else if (arg == "--repeats" && i + 1 < argc)
-      repeats = std::stoi(argv[++i]);
-    else if (arg == "--interval" && i + 1 < argc)
-      interval = std::stoi(argv[++i]);
-    else if (arg == "--no-eigen-fc")
-      eigen_fc = false;
-    else {
-      std::fprintf(stderr, "usage: kfac_bench [--batch N] [--repeats R] [--interval I] [--no-eigen-fc]\n");
-      return 2;
-    }
-  }
+int run_layers(int batch, int repeats, int interval, bool eigen_fc, const KfacConfig& base) {
   const int actions = 18;
   const std::vector<LayerShape> layers = {
       {LayerKind::kConv, 8 * 8 * 4 + 1, 32, 20 * 20, "conv1"},
@@ -94,8 +107,9 @@ int main(int argc, char** argv) {
       {LayerKind::kFullyConnected, 512 + 1, actions, 1, "policy"},
       {LayerKind::kFullyConnected, 512 + 1, 1, 1, "value"},
   };
-  KfacConfig config;  // defaults; refreshes timed separately below
+  KfacConfig config = base;  // refreshes timed separately below
   config.background_refresh = false;
+  config.compute_threads = 1;  // thread CPU time below then covers all the work
   config.cold_iterations = 0;
   config.refresh_lag_updates = 0;
   config.refresh_interval_updates = 1 << 30;  // only the initial refresh inside step()
@@ -107,8 +121,11 @@ int main(int argc, char** argv) {
               Eigen::SimdInstructionSetsInUse());
   std::vector<RowMatrixXf> a_rows, g_rows, grads, weights;
   std::size_t params = 0;
+  const int stats_batch = statistics_sample_count(batch, config.stats_sample_fraction);
+  std::printf("statistics on %d of %d examples (stats_sample_fraction %.4g), conv A every %d-th location row\n",
+              stats_batch, batch, static_cast<double>(config.stats_sample_fraction), config.stats_conv_location_stride);
   for (const auto& s : layers) {
-    const Eigen::Index rows = static_cast<Eigen::Index>(batch) * s.spatial_locations;
+    const Eigen::Index rows = static_cast<Eigen::Index>(stats_batch) * s.spatial_locations;
     a_rows.push_back(feature_rows(rng, rows, s.in_with_bias));
     g_rows.push_back(noise_rows(rng, rows, s.out, 0.1F));
     grads.push_back(noise_rows(rng, s.out, s.in_with_bias, 0.01F));
@@ -126,7 +143,7 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < layers.size(); ++i) {
     const auto& s = layers[i];
     const double stats = median_seconds(repeats, [&] {
-      if (!opt.accumulate_statistics(static_cast<int>(i), a_rows[i], g_rows[i], batch)) std::abort();
+      if (!opt.accumulate_statistics(static_cast<int>(i), a_rows[i], g_rows[i], stats_batch)) std::abort();
     });
     stats_total += stats;
     const auto& f = opt.factors(static_cast<int>(i));
@@ -142,9 +159,10 @@ int main(int argc, char** argv) {
     const double chol_ref = median_seconds(repeats, [&] {
       if (!chol.compute(InverseMethod::kCholeskyFactoredDamping, f.a(), f.g(), config.damping, &failure)) std::abort();
     });
-    RowMatrixXf out, work, out2;
-    if (!std::isnan(eig_ref)) eig_apply[i] = median_seconds(repeats, [&] { eig.apply(grads[i], out, work); });
-    chol_apply[i] = median_seconds(repeats, [&] { chol.apply(grads[i], out2, work); });
+    Eigen::MatrixXf out, work, out2;
+    const Eigen::MatrixXf grad = grads[i];
+    if (!std::isnan(eig_ref)) eig_apply[i] = median_seconds(repeats, [&] { eig.apply(grad, out, work); });
+    chol_apply[i] = median_seconds(repeats, [&] { chol.apply(grad, out2, work); });
     if (big && !std::isnan(eig_ref)) {
       fc_rel = (out2 - out).norm() / out.norm();
       fc_cos = static_cast<double>(out2.cwiseProduct(out).sum()) / (static_cast<double>(out2.norm()) * out.norm());
@@ -203,4 +221,214 @@ int main(int argc, char** argv) {
                 fc_rel, fc_cos);
   }
   return 0;
+}
+
+namespace {
+
+using xacktr::runtime::Learner;
+using xacktr::runtime::LearnerPhaseSeconds;
+using xacktr::runtime::Rollout;
+using xacktr::runtime::TrainConfig;
+
+// A rollout of random frames (uint8 noise with a per-env brightness, so frames differ in
+// structure), random actions, sparse rewards and a few episode ends.
+Rollout random_rollout(xacktr::Rng& rng, int steps, int envs, std::size_t obs_bytes, int actions) {
+  Rollout r;
+  r.allocate(steps, envs, obs_bytes);
+  for (int t = 0; t < steps; ++t) {
+    for (int e = 0; e < envs; ++e) {
+      const std::size_t i = static_cast<std::size_t>(t * envs + e);
+      const auto base = static_cast<std::uint32_t>(40 + 5 * e);
+      for (std::size_t b = 0; b < obs_bytes; ++b) {
+        r.obs[i * obs_bytes + b] = static_cast<std::uint8_t>(base + rng.uniform_below(120));
+      }
+      r.actions[i] = static_cast<std::int32_t>(rng.uniform_below(static_cast<std::uint64_t>(actions)));
+      r.rewards[i] = rng.uniform_float() < 0.05F ? 1.0F : 0.0F;
+      r.dones[i] = rng.uniform_float() < 0.01F ? 1 : 0;
+    }
+  }
+  for (auto& v : r.bootstrap_values) v = rng.uniform_float();
+  return r;
+}
+
+struct Timed {
+  std::vector<double> forward, fisher, statistics, backward, step, total;
+  double cpu_per_update = 0.0;
+  double wall_per_update = 0.0;
+};
+
+void print_row(const char* name, double kfac, double sgd) {
+  if (sgd > 0.0) {
+    std::printf("  %-44s %9.4f %9.4f %8.3fx\n", name, kfac, sgd, kfac / sgd);
+  } else {
+    std::printf("  %-44s %9.4f %9s %9s\n", name, kfac, "-", "-");
+  }
+}
+
+int run_learner(int updates, int warmup, int threads, const KfacConfig& kfac) {
+  constexpr int kSteps = 20, kEnvs = 32, kActions = 18;
+  constexpr double kTorchKfacSeconds = 2.9;  // issue 6: ikostrikov-style PyTorch K-FAC, this machine
+  const auto arch = xacktr::nn::Architecture::paper(kActions);
+  xacktr::nn::Network init_net(arch);
+  xacktr::Rng rng(7);
+  init_net.init(rng);
+  const auto& layout = init_net.layout();
+  const Rollout rollout = random_rollout(rng, kSteps, kEnvs, layout.input_size(), kActions);
+  const int batch = rollout.samples();
+  std::printf(
+      "learner update: paper net, batch %d, %d nn threads, %d warm-up + %d timed updates, Eigen %d.%d.%d, SIMD %s\n",
+      batch, threads, warmup, updates, EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION,
+      Eigen::SimdInstructionSetsInUse());
+  std::printf(
+      "kfac: stats_sample_fraction %.4g (%d samples), stats_conv_location_stride %d, stats_interval_updates %d, "
+      "refresh every %d (lag %d, %s), eigen_max_dim %d\n",
+      static_cast<double>(kfac.stats_sample_fraction), statistics_sample_count(batch, kfac.stats_sample_fraction),
+      kfac.stats_conv_location_stride, kfac.stats_interval_updates, kfac.refresh_interval_updates,
+      kfac.refresh_lag_updates, kfac.background_refresh ? "background" : "inline", kfac.eigen_max_dim);
+
+  // Plain momentum SGD learner update: forward, A2C loss + backward, v = m v + g, w -= lr v.
+  Timed sgd;
+  {
+    xacktr::nn::Network net(arch);
+    net.set_params(init_net.params());
+    net.set_threads(threads);
+    xacktr::nn::Workspace ws(layout, batch, xacktr::nn::WorkspaceMode::kTraining);
+    std::vector<float> grads(layout.param_count()), velocity(layout.param_count(), 0.0F);
+    std::vector<float> d_logits(static_cast<std::size_t>(batch * kActions)), d_values(static_cast<std::size_t>(batch));
+    std::vector<float> returns(static_cast<std::size_t>(batch));
+    double cpu0 = 0.0, wall0 = 0.0;
+    for (int u = 0; u < warmup + updates; ++u) {
+      if (u == warmup) {
+        cpu0 = process_cpu_seconds();
+        wall0 = wall_seconds();
+      }
+      const double t0 = wall_seconds();
+      net.forward(ws, rollout.obs, batch);
+      const double t1 = wall_seconds();
+      xacktr::nn::discounted_returns<float>(rollout.rewards, rollout.dones, rollout.bootstrap_values, 0.99, returns);
+      (void)xacktr::nn::a2c_loss<float>(ws.logits(), ws.values(), rollout.actions, returns, {}, d_logits, d_values);
+      net.backward(ws, d_logits, d_values, grads);
+      const double t2 = wall_seconds();
+      auto params = net.params();
+      for (std::size_t i = 0; i < params.size(); ++i) {
+        velocity[i] = 0.9F * velocity[i] + grads[i];
+        params[i] -= 1e-4F * velocity[i];
+      }
+      const double t3 = wall_seconds();
+      if (u >= warmup) {
+        sgd.forward.push_back(t1 - t0);
+        sgd.backward.push_back(t2 - t1);
+        sgd.step.push_back(t3 - t2);
+        sgd.total.push_back(t3 - t0);
+      }
+    }
+    sgd.cpu_per_update = (process_cpu_seconds() - cpu0) / updates;
+    sgd.wall_per_update = (wall_seconds() - wall0) / updates;
+  }
+
+  // K-FAC: the runtime's own learner update.
+  Timed kf;
+  {
+    TrainConfig tc;
+    tc.num_envs = kEnvs;
+    tc.rollout_steps = kSteps;
+    tc.nn_threads = threads;
+    tc.expert_coef = 0.0F;  // no expert term on either side
+    tc.kfac = kfac;
+    Learner learner(arch, tc, init_net.params(), 99);
+    double cpu0 = 0.0, wall0 = 0.0;
+    int kfac_updates = 0;
+    for (int u = 0; u < warmup + updates; ++u) {
+      if (u == warmup) {
+        cpu0 = process_cpu_seconds();
+        wall0 = wall_seconds();
+      }
+      const double t0 = wall_seconds();
+      const auto stats = learner.update(rollout, nullptr);
+      const double t1 = wall_seconds();
+      if (u >= warmup) {
+        const LearnerPhaseSeconds& p = stats.seconds;
+        kf.forward.push_back(p.forward);
+        kf.fisher.push_back(p.fisher);
+        kf.statistics.push_back(p.statistics);
+        kf.backward.push_back(p.backward);
+        kf.step.push_back(p.step);
+        kf.total.push_back(t1 - t0);
+        kfac_updates += stats.report.kind == xacktr::kfac::UpdateReport::Kind::kKfac ? 1 : 0;
+      }
+    }
+    kf.cpu_per_update = (process_cpu_seconds() - cpu0) / updates;
+    kf.wall_per_update = (wall_seconds() - wall0) / updates;
+    std::printf("timed K-FAC updates that were K-FAC steps (not cold/skipped): %d of %d\n", kfac_updates, updates);
+  }
+
+  // Mean (not median) for phases that do not run every update (statistics interval, refreshes).
+  auto mean = [](const std::vector<double>& v) {
+    double s = 0.0;
+    for (double x : v) s += x;
+    return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+  };
+  std::printf("\nper update, wall seconds (mean)                   K-FAC       SGD    ratio\n");
+  print_row("forward (rollout)", mean(kf.forward), mean(sgd.forward));
+  print_row("sampled-Fisher pass (subset fwd + bwd)", mean(kf.fisher), 0.0);
+  print_row("statistics (all layers)", mean(kf.statistics), 0.0);
+  print_row("A2C loss + backward", mean(kf.backward), mean(sgd.backward));
+  print_row("optimizer step (K-FAC: + refresh waits)", mean(kf.step), mean(sgd.step));
+  print_row("full update, wall (mean of timed loop)", kf.wall_per_update, sgd.wall_per_update);
+  print_row("full update, wall (median)", median(kf.total), median(sgd.total));
+  print_row("full update, process CPU (all threads)", kf.cpu_per_update, sgd.cpu_per_update);
+  std::printf("\nK-FAC / SGD full update: %.3fx wall, %.3fx CPU (goal <= 1.25x)\n",
+              kf.wall_per_update / sgd.wall_per_update, kf.cpu_per_update / sgd.cpu_per_update);
+  std::printf("PyTorch K-FAC anchor %.1f s / K-FAC update: %.2fx faster (wall; goal >= 2x)\n", kTorchKfacSeconds,
+              kTorchKfacSeconds / kf.wall_per_update);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int batch = 640, repeats = 3, interval = 10, updates = 20, warmup = 12, threads = 2;
+  bool eigen_fc = true, layers = false;
+  KfacConfig kfac;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    const bool more = i + 1 < argc;
+    if (arg == "--batch" && more)
+      batch = std::stoi(argv[++i]);
+    else if (arg == "--repeats" && more)
+      repeats = std::stoi(argv[++i]);
+    else if (arg == "--interval" && more)
+      interval = std::stoi(argv[++i]);
+    else if (arg == "--no-eigen-fc")
+      eigen_fc = false;
+    else if (arg == "--layers")
+      layers = true;
+    else if (arg == "--updates" && more)
+      updates = std::stoi(argv[++i]);
+    else if (arg == "--warmup" && more)
+      warmup = std::stoi(argv[++i]);
+    else if (arg == "--threads" && more)
+      threads = std::stoi(argv[++i]);
+    else if (arg == "--full-stats") {
+      kfac.stats_sample_fraction = 1.0F;
+      kfac.stats_conv_location_stride = 1;
+      kfac.stats_interval_updates = 1;
+    } else if (arg == "--fraction" && more)
+      kfac.stats_sample_fraction = std::stof(argv[++i]);
+    else if (arg == "--stride" && more)
+      kfac.stats_conv_location_stride = std::stoi(argv[++i]);
+    else if (arg == "--stats-interval" && more)
+      kfac.stats_interval_updates = std::stoi(argv[++i]);
+    else {
+      std::fprintf(
+          stderr,
+          "usage: kfac_bench [--updates N] [--warmup W] [--threads T] [--full-stats] [--fraction F] [--stride S]\n"
+          "                  [--stats-interval K] [--layers [--batch N] [--repeats R] [--interval I] "
+          "[--no-eigen-fc]]\n");
+      return 2;
+    }
+  }
+  kfac.validate();
+  if (layers) return run_layers(batch, repeats, interval, eigen_fc, kfac);
+  return run_learner(updates, warmup, threads, kfac);
 }

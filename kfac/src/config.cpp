@@ -33,7 +33,21 @@ void KfacConfig::validate() const {
   require(refresh_lag_updates >= 0 && refresh_lag_updates <= refresh_interval_updates,
           "refresh_lag_updates must be in [0, refresh_interval_updates], got " + std::to_string(refresh_lag_updates));
   require(eigen_max_dim >= 0, "eigen_max_dim must be >= 0, got " + std::to_string(eigen_max_dim));
+  require(std::isfinite(stats_sample_fraction) && stats_sample_fraction > 0.0F && stats_sample_fraction <= 1.0F,
+          "stats_sample_fraction must be in (0, 1], got " + std::to_string(stats_sample_fraction));
+  require(stats_conv_location_stride >= 1,
+          "stats_conv_location_stride must be >= 1, got " + std::to_string(stats_conv_location_stride));
+  require(stats_interval_updates >= 1,
+          "stats_interval_updates must be >= 1, got " + std::to_string(stats_interval_updates));
+  require(compute_threads >= 1 && compute_threads <= 2,
+          "compute_threads must be 1 or 2, got " + std::to_string(compute_threads));
   require(lr_decay_updates >= 0, "lr_decay_updates must be >= 0, got " + std::to_string(lr_decay_updates));
+}
+
+int statistics_sample_count(int batch, float fraction) {
+  if (batch < 1) return 0;
+  const auto n = static_cast<int>(std::lround(static_cast<double>(fraction) * static_cast<double>(batch)));
+  return std::clamp(n, 1, batch);
 }
 
 void validate_layer_shape(const LayerShape& shape) {

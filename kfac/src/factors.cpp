@@ -1,5 +1,6 @@
 #include "xacktr/kfac/factors.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -19,26 +20,32 @@ void batch_covariance(const Eigen::Ref<const RowMatrixXf>& rows, float scale, Ei
 }
 
 KroneckerFactors::KroneckerFactors(const LayerShape& shape)
-    : locations_(shape.spatial_locations),
-      a_(Eigen::MatrixXf::Zero(shape.in_with_bias, shape.in_with_bias)),
+    : a_(Eigen::MatrixXf::Zero(shape.in_with_bias, shape.in_with_bias)),
       g_(Eigen::MatrixXf::Zero(shape.out, shape.out)) {}
 
 bool KroneckerFactors::accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows,
                                   const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size, float decay,
-                                  int plain_average_batches, Eigen::MatrixXf& scratch, std::string* reason) {
+                                  int plain_average_batches, Eigen::MatrixXf& scratch, std::string* reason,
+                                  int a_row_stride) {
   const float n_examples = static_cast<float>(batch_size);
   const float w = batches_ < plain_average_batches
                       ? static_cast<float>(static_cast<double>(batches_) / static_cast<double>(batches_ + 1))
                       : decay;
-  // G first into scratch, then A into scratch after G is folded in: both must be finite before
-  // either is committed, so G's covariance is kept until A's is checked.
+  // G first, then A into scratch: both must be finite before either is committed.
   Eigen::MatrixXf g_batch;
   batch_covariance(g_rows, 1.0F / n_examples, g_batch);
   if (!g_batch.allFinite()) {
     *reason = "non-finite G-side (output gradient) statistics";
     return false;
   }
-  batch_covariance(a_rows, 1.0F / (n_examples * static_cast<float>(locations_)), scratch);
+  const Eigen::Index stride = std::max(1, a_row_stride);
+  const Eigen::Index offset = std::min<Eigen::Index>(static_cast<Eigen::Index>(batches_ % stride), a_rows.rows() - 1);
+  const Eigen::Index used = (a_rows.rows() - offset + stride - 1) / stride;
+  // Every stride-th row, without a copy: a row-major map with a multiplied outer stride.
+  const Eigen::Map<const RowMatrixXf, 0, Eigen::OuterStride<>> picked(
+      a_rows.data() + offset * a_rows.outerStride(), used, a_rows.cols(),
+      Eigen::OuterStride<>(a_rows.outerStride() * stride));
+  batch_covariance(picked, 1.0F / static_cast<float>(used), scratch);
   if (!scratch.allFinite()) {
     *reason = "non-finite A-side (input) statistics";
     return false;

@@ -6,6 +6,7 @@
 #include <string>
 #include <utility>
 
+#include "two_way.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/log.h"
 #include "xacktr/kfac/refresh_worker.h"
@@ -13,7 +14,7 @@
 namespace xacktr::kfac {
 namespace {
 
-constexpr std::uint32_t kStateVersion = 1;
+constexpr std::uint32_t kStateVersion = 2;  // 2: velocity in column-major order
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -47,8 +48,27 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
     methods_.push_back(select_inverse_method(shape, config_));
     names_.push_back(shape.name);
     factors_.emplace_back(shape);
-    velocity_.push_back(RowMatrixXf::Zero(shape.out, shape.in_with_bias));
+    velocity_.push_back(Eigen::MatrixXf::Zero(shape.out, shape.in_with_bias));
     update_scratch_.emplace_back(shape.out, shape.in_with_bias);
+  }
+  // Two statistics groups of about equal cost (per example: used A rows x in^2 + rows x out^2),
+  // largest layer first into the lighter group. Depends on the shapes and config only.
+  std::vector<double> cost(layers_.size());
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    const LayerShape& s = layers_[i];
+    const double stride = s.kind == LayerKind::kConv ? config_.stats_conv_location_stride : 1;
+    cost[i] = s.spatial_locations / stride * s.in_with_bias * static_cast<double>(s.in_with_bias) +
+              s.spatial_locations * s.out * static_cast<double>(s.out);
+  }
+  std::vector<std::size_t> order(layers_.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return cost[x] > cost[y]; });
+  stats_group_.assign(layers_.size(), 0);
+  double load[2] = {0.0, 0.0};
+  for (const std::size_t i : order) {
+    const int g = load[1] < load[0] ? 1 : 0;
+    stats_group_[i] = g;
+    load[g] += cost[i];
   }
   if (config_.background_refresh && config_.refresh_lag_updates > 0) worker_ = std::make_unique<RefreshWorker>();
 }
@@ -63,9 +83,8 @@ std::size_t KfacOptimizer::checked(int layer) const {
   return static_cast<std::size_t>(layer);
 }
 
-bool KfacOptimizer::accumulate_statistics(int layer, const Eigen::Ref<const RowMatrixXf>& a_rows,
-                                          const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size) {
-  const std::size_t i = checked(layer);
+void KfacOptimizer::check_statistics(std::size_t i, const Eigen::Ref<const RowMatrixXf>& a_rows,
+                                     const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size) const {
   const LayerShape& shape = layers_[i];
   const std::string where = "kfac layer '" + shape.name + "': ";
   if (batch_size < 1) throw_invalid_argument(where + "batch_size must be >= 1");
@@ -87,13 +106,58 @@ bool KfacOptimizer::accumulate_statistics(int layer, const Eigen::Ref<const RowM
                              ", expected 1");
     }
   }
+}
+
+bool KfacOptimizer::fold_statistics(std::size_t i, const Eigen::Ref<const RowMatrixXf>& a_rows,
+                                    const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size,
+                                    Eigen::MatrixXf& scratch, std::string* reason) {
+  const int stride = layers_[i].kind == LayerKind::kConv ? config_.stats_conv_location_stride : 1;
+  return factors_[i].accumulate(a_rows, g_rows, batch_size, config_.stats_decay, std::max(1, config_.cold_iterations),
+                                scratch, reason, stride);
+}
+
+bool KfacOptimizer::accumulate_statistics(int layer, const Eigen::Ref<const RowMatrixXf>& a_rows,
+                                          const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size) {
+  const std::size_t i = checked(layer);
+  check_statistics(i, a_rows, g_rows, batch_size);
   std::string reason;
-  if (!factors_[i].accumulate(a_rows, g_rows, batch_size, config_.stats_decay, std::max(1, config_.cold_iterations),
-                              stats_scratch_, &reason)) {
-    log_warn(where + "statistics batch skipped: " + reason);
+  if (!fold_statistics(i, a_rows, g_rows, batch_size, stats_scratch_[0], &reason)) {
+    log_warn("kfac layer '" + layers_[i].name + "': statistics batch skipped: " + reason);
     return false;
   }
   return true;
+}
+
+int KfacOptimizer::accumulate_all_statistics(std::span<const ConstMatrixView> a_rows,
+                                             std::span<const ConstMatrixView> g_rows, int batch_size) {
+  if (a_rows.size() != layers_.size() || g_rows.size() != layers_.size()) {
+    throw_invalid_argument("kfac statistics: expected " + std::to_string(layers_.size()) + " layers, got " +
+                           std::to_string(a_rows.size()) + " and " + std::to_string(g_rows.size()));
+  }
+  for (std::size_t i = 0; i < layers_.size(); ++i) check_statistics(i, a_rows[i], g_rows[i], batch_size);
+  std::vector<std::string> reasons(layers_.size());
+  std::vector<std::uint8_t> ok(layers_.size(), 0);
+  // Each layer's factors are touched by exactly one of the two groups; each group has its scratch.
+  auto group = [&](int which) {
+    for (std::size_t i = 0; i < layers_.size(); ++i) {
+      if (stats_group_[i] != which) continue;
+      ok[i] = fold_statistics(i, a_rows[i], g_rows[i], batch_size, stats_scratch_[static_cast<std::size_t>(which)],
+                              &reasons[i])
+                  ? 1
+                  : 0;
+    }
+  };
+  detail::run_two_way(
+      config_.compute_threads >= 2, [&] { group(0); }, [&] { group(1); });
+  int accepted = 0;
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    if (ok[i] != 0) {
+      ++accepted;
+    } else {
+      log_warn("kfac layer '" + layers_[i].name + "': statistics batch skipped: " + reasons[i]);
+    }
+  }
+  return accepted;
 }
 
 bool KfacOptimizer::is_request_point(std::int64_t u) const {
@@ -182,6 +246,29 @@ UpdateReport KfacOptimizer::step(std::span<const ConstMatrixView> gradients, std
     throw_invalid_argument("kfac step: expected " + std::to_string(layers_.size()) + " gradients and weights, got " +
                            std::to_string(gradients.size()) + " and " + std::to_string(weights.size()));
   }
+  // Row-major callers (tests, tools): column-major copies, then the zero-copy path.
+  std::vector<Eigen::MatrixXf> g(layers_.size());
+  std::vector<Eigen::MatrixXf> w(layers_.size());
+  std::vector<ColConstMatrixView> gv;
+  std::vector<ColMatrixView> wv;
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    g[i] = gradients[i];
+    w[i] = weights[i];
+    gv.emplace_back(g[i].data(), g[i].rows(), g[i].cols());
+    wv.emplace_back(w[i].data(), w[i].rows(), w[i].cols());
+  }
+  UpdateReport report = step(std::span<const ColConstMatrixView>(gv), std::span<ColMatrixView>(wv));
+  if (report.kind != UpdateReport::Kind::kSkipped) {
+    for (std::size_t i = 0; i < layers_.size(); ++i) weights[i] = w[i];
+  }
+  return report;
+}
+
+UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, std::span<ColMatrixView> weights) {
+  if (gradients.size() != layers_.size() || weights.size() != layers_.size()) {
+    throw_invalid_argument("kfac step: expected " + std::to_string(layers_.size()) + " gradients and weights, got " +
+                           std::to_string(gradients.size()) + " and " + std::to_string(weights.size()));
+  }
   for (std::size_t i = 0; i < layers_.size(); ++i) {
     const LayerShape& s = layers_[i];
     if (gradients[i].rows() != s.out || gradients[i].cols() != s.in_with_bias || weights[i].rows() != s.out ||
@@ -242,7 +329,7 @@ UpdateReport KfacOptimizer::step(std::span<const ConstMatrixView> gradients, std
   if (!active_) return skip("no valid preconditioner");
   double pg = 0.0;
   for (std::size_t i = 0; i < layers_.size(); ++i) {
-    active_->layers[i].apply(gradients[i], update_scratch_[i], work_scratch_);
+    active_->layers[i].apply(gradients[i], update_scratch_[i], work_scratch_, config_.compute_threads >= 2);
     pg += dot(update_scratch_[i].data(), gradients[i].data(), gradients[i].size());
   }
   report.vfv = static_cast<double>(lr) * static_cast<double>(lr) * pg;
@@ -275,8 +362,11 @@ bool KfacOptimizer::precondition(int layer, const Eigen::Ref<const RowMatrixXf>&
     throw_invalid_argument("kfac precondition: layer '" + layers_[i].name + "' gradient has the wrong shape");
   }
   if (!active_) return false;
-  RowMatrixXf work;
-  active_->layers[i].apply(gradient, out, work);
+  const Eigen::MatrixXf grad = gradient;
+  Eigen::MatrixXf result;
+  Eigen::MatrixXf work;
+  active_->layers[i].apply(grad, result, work);
+  out = result;
   return true;
 }
 
@@ -312,7 +402,20 @@ void KfacOptimizer::save_state(ByteWriter& out) const {
   }
 }
 
-void KfacOptimizer::load_state(ByteReader& in) {
+struct KfacOptimizer::StagedState {
+  std::int64_t update_count = 0;
+  std::int64_t kfac_steps = 0;
+  std::vector<KroneckerFactors> factors;
+  std::vector<Eigen::MatrixXf> velocity;
+  std::unique_ptr<PreconditionerSet> active;
+  std::unique_ptr<Pending> pending;
+};
+
+void KfacOptimizer::StagedStateDeleter::operator()(StagedState* p) const noexcept { delete p; }
+
+void KfacOptimizer::load_state(ByteReader& in) { commit_state(stage_state(in)); }
+
+KfacOptimizer::StagedStatePtr KfacOptimizer::stage_state(ByteReader& in) const {
   (void)in.get_in_range<std::uint32_t>(kStateVersion, kStateVersion, "kfac state version");
   const auto count = in.get<std::uint32_t>();
   if (count != layers_.size()) {
@@ -331,7 +434,7 @@ void KfacOptimizer::load_state(ByteReader& in) {
   const auto update_count = in.get_in_range<std::int64_t>(0, INT64_MAX, "kfac update count");
   const auto kfac_steps = in.get_in_range<std::int64_t>(0, update_count, "kfac step count");
   std::vector<KroneckerFactors> factors = factors_;
-  std::vector<RowMatrixXf> velocity = velocity_;
+  std::vector<Eigen::MatrixXf> velocity = velocity_;
   for (std::size_t i = 0; i < layers_.size(); ++i) {
     factors[i].load(in);
     const std::size_t at = in.position();
@@ -358,14 +461,26 @@ void KfacOptimizer::load_state(ByteReader& in) {
       pending->result->failure = in.get_string();
     }
   }
-  // Everything parsed: commit. An in-flight background job of the old state is discarded.
+  StagedStatePtr staged(new StagedState);
+  staged->update_count = update_count;
+  staged->kfac_steps = kfac_steps;
+  staged->factors = std::move(factors);
+  staged->velocity = std::move(velocity);
+  staged->active = std::move(active);
+  staged->pending = std::move(pending);
+  return staged;
+}
+
+void KfacOptimizer::commit_state(StagedStatePtr staged) {
+  if (!staged) throw_invalid_argument("kfac commit_state: no staged state");
+  // An in-flight background job of the old state is discarded.
   if (pending_ && pending_->in_flight) (void)worker_->take();
-  update_count_ = update_count;
-  kfac_steps_ = kfac_steps;
-  factors_ = std::move(factors);
-  velocity_ = std::move(velocity);
-  active_ = std::move(active);
-  pending_ = std::move(pending);
+  update_count_ = staged->update_count;
+  kfac_steps_ = staged->kfac_steps;
+  factors_ = std::move(staged->factors);
+  velocity_ = std::move(staged->velocity);
+  active_ = std::move(staged->active);
+  pending_ = std::move(staged->pending);
 }
 
 }  // namespace xacktr::kfac

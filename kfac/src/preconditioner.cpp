@@ -6,6 +6,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include "two_way.h"
 #include "xacktr/core/error.h"
 #include "xacktr/kfac/factors.h"
 
@@ -80,14 +81,15 @@ bool LayerPreconditioner::compute(InverseMethod m, const Eigen::MatrixXf& a, con
   return true;
 }
 
-void LayerPreconditioner::apply(const Eigen::Ref<const RowMatrixXf>& grad, RowMatrixXf& out, RowMatrixXf& work) const {
+void LayerPreconditioner::apply(const Eigen::Ref<const Eigen::MatrixXf>& grad, Eigen::MatrixXf& out,
+                                Eigen::MatrixXf& work, bool parallel) const {
   if (method == InverseMethod::kEigenExactDamping) {
     work.resize(grad.rows(), grad.cols());
     out.resize(grad.rows(), grad.cols());
     out.noalias() = q_g.transpose() * grad;
     work.noalias() = out * q_a;
-    for (Eigen::Index i = 0; i < work.rows(); ++i) {
-      for (Eigen::Index j = 0; j < work.cols(); ++j) work(i, j) /= e_g(i) * e_a(j) + damping;
+    for (Eigen::Index j = 0; j < work.cols(); ++j) {
+      for (Eigen::Index i = 0; i < work.rows(); ++i) work(i, j) /= e_g(i) * e_a(j) + damping;
     }
     out.noalias() = work * q_a.transpose();
     work.noalias() = q_g * out;
@@ -95,13 +97,26 @@ void LayerPreconditioner::apply(const Eigen::Ref<const RowMatrixXf>& grad, RowMa
     return;
   }
   out = grad;
-  // The row-major (out x in) storage is the column-major (in x out) transpose: right-multiplying
-  // by A_damped^-1 is a left solve on that view.
-  Eigen::Map<Eigen::MatrixXf> transposed(out.data(), out.cols(), out.rows());
-  l_a.triangularView<Eigen::Lower>().solveInPlace(transposed);
-  l_a.transpose().triangularView<Eigen::Upper>().solveInPlace(transposed);
-  l_g.triangularView<Eigen::Lower>().solveInPlace(out);
-  l_g.transpose().triangularView<Eigen::Upper>().solveInPlace(out);
+  // dW A_damped^-1 = dW L_A^-T L_A^-1: right solves, independent per row of dW.
+  auto a_side = [&](Eigen::Index first, Eigen::Index count) {
+    if (count == 0) return;
+    auto rows = out.middleRows(first, count);
+    l_a.transpose().triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(rows);
+    l_a.triangularView<Eigen::Lower>().solveInPlace<Eigen::OnTheRight>(rows);
+  };
+  const Eigen::Index half_rows = out.rows() / 2;
+  detail::run_two_way(
+      parallel && half_rows > 0, [&] { a_side(0, half_rows); }, [&] { a_side(half_rows, out.rows() - half_rows); });
+  // G_damped^-1 (.) = L_G^-T L_G^-1 (.): left solves, independent per column.
+  auto g_side = [&](Eigen::Index first, Eigen::Index count) {
+    if (count == 0) return;
+    auto cols = out.middleCols(first, count);
+    l_g.triangularView<Eigen::Lower>().solveInPlace(cols);
+    l_g.transpose().triangularView<Eigen::Upper>().solveInPlace(cols);
+  };
+  const Eigen::Index half_cols = out.cols() / 2;
+  detail::run_two_way(
+      parallel && half_cols > 0, [&] { g_side(0, half_cols); }, [&] { g_side(half_cols, out.cols() - half_cols); });
 }
 
 void LayerPreconditioner::save(ByteWriter& out) const {

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "xacktr/core/error.h"
+#include "xacktr/kfac/config.h"
 
 namespace xacktr::kfac {
 
@@ -44,6 +45,24 @@ void sample_fisher_output_gradients(std::span<const float> logits, std::span<con
     for (std::size_t k = 0; k < a; ++k) out[k] = static_cast<float>((k == action ? 1.0 : 0.0) - p[k]);
     d_values[i] = static_cast<float>(2.0 * static_cast<double>(config.value_fisher_coef) * rng.normal());
   }
+}
+
+void choose_statistics_samples(int batch, float fraction, Rng& rng, std::vector<std::uint32_t>& out) {
+  if (batch < 1) throw_invalid_argument("statistics samples: batch must be >= 1");
+  if (!(fraction > 0.0F && fraction <= 1.0F)) {
+    throw_invalid_argument("statistics samples: fraction must be in (0, 1], got " + std::to_string(fraction));
+  }
+  const auto n = static_cast<std::size_t>(batch);
+  const auto picked = static_cast<std::size_t>(statistics_sample_count(batch, fraction));
+  out.resize(n);
+  for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<std::uint32_t>(i);
+  if (picked == n) return;
+  for (std::size_t i = 0; i < picked; ++i) {
+    const auto j = i + static_cast<std::size_t>(rng.uniform_below(n - i));
+    std::swap(out[i], out[j]);
+  }
+  out.resize(picked);
+  std::sort(out.begin(), out.end());
 }
 
 }  // namespace xacktr::kfac

@@ -1,5 +1,8 @@
 #include "xacktr/runtime/learner.h"
 
+#include <algorithm>
+#include <chrono>
+
 #include "xacktr/core/error.h"
 #include "xacktr/kfac/sampled_fisher.h"
 #include "xacktr/nn/losses.h"
@@ -21,6 +24,14 @@ std::vector<kfac::LayerShape> kfac_shapes(const nn::NetworkLayout& layout) {
   return shapes;
 }
 
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
 Learner::Learner(const nn::Architecture& arch, const TrainConfig& config, std::span<const float> initial_params,
                  std::uint64_t seed)
     : config_(config),
@@ -34,34 +45,62 @@ Learner::Learner(const nn::Architecture& arch, const TrainConfig& config, std::s
     expert_ws_ = std::make_unique<nn::Workspace>(network_.layout(), config.expert_batch, nn::WorkspaceMode::kTraining);
   }
   const auto& layout = network_.layout();
+  const int rollout_batch = config.num_envs * config.rollout_steps;
+  const int stats_batch = kfac::statistics_sample_count(rollout_batch, config.kfac.stats_sample_fraction);
+  if (stats_batch < rollout_batch) {
+    stats_ws_ = std::make_unique<nn::Workspace>(layout, stats_batch, nn::WorkspaceMode::kTraining);
+    stats_obs_.assign(static_cast<std::size_t>(stats_batch) * layout.input_size(), 0);
+  }
   grads_.assign(layout.param_count(), 0.0F);
-  const auto max_batch =
-      static_cast<std::size_t>(std::max(config.num_envs * config.rollout_steps, config.expert_batch));
+  const auto max_batch = static_cast<std::size_t>(std::max(rollout_batch, config.expert_batch));
   d_logits_.assign(max_batch * static_cast<std::size_t>(layout.num_actions()), 0.0F);
   d_values_.assign(max_batch, 0.0F);
   returns_.assign(max_batch, 0.0F);
-  for (const auto& l : layout.layers()) {
-    grad_rows_.emplace_back(l.out_dim, l.in_dim_with_bias());
-    weight_rows_.emplace_back(l.out_dim, l.in_dim_with_bias());
-  }
 }
 
 Learner::~Learner() = default;
 
-void Learner::accumulate_fisher_statistics(int batch) {
+void Learner::fisher_pass(nn::Workspace& ws, int batch) {
   const auto& layout = network_.layout();
   const auto actions = static_cast<std::size_t>(layout.num_actions());
   const auto n = static_cast<std::size_t>(batch);
-  const auto logits = rollout_ws_.logits();
-  kfac::sample_fisher_output_gradients(std::span(logits.data(), actions * n), rollout_ws_.values(),
-                                       layout.num_actions(), {}, fisher_rng_, std::span(d_logits_.data(), actions * n),
+  const auto logits = ws.logits();
+  kfac::sample_fisher_output_gradients(std::span(logits.data(), actions * n), ws.values(), layout.num_actions(), {},
+                                       fisher_rng_, std::span(d_logits_.data(), actions * n),
                                        std::span(d_values_.data(), n));
-  network_.backward(rollout_ws_, std::span<const float>(d_logits_.data(), actions * n),
+  network_.backward(ws, std::span<const float>(d_logits_.data(), actions * n),
                     std::span<const float>(d_values_.data(), n), {}, {.param_grads = false});
-  for (std::size_t l = 0; l < layout.num_layers(); ++l) {
-    optimizer_->accumulate_statistics(static_cast<int>(l), rollout_ws_.layer_inputs(l), rollout_ws_.output_grads(l),
-                                      batch);
+}
+
+int Learner::accumulate_fisher_statistics(const Rollout& rollout, LearnerPhaseSeconds& seconds) {
+  const auto& layout = network_.layout();
+  const int batch = rollout.samples();
+  const int picked = kfac::statistics_sample_count(batch, config_.kfac.stats_sample_fraction);
+  auto start = std::chrono::steady_clock::now();
+  nn::Workspace* ws = &rollout_ws_;
+  if (picked < batch) {
+    if (!stats_ws_ || picked > stats_ws_->max_batch())
+      throw_invalid_argument("learner: rollout larger than configured");
+    kfac::choose_statistics_samples(batch, config_.kfac.stats_sample_fraction, fisher_rng_, stats_pick_);
+    const std::size_t bytes = layout.input_size();
+    for (std::size_t i = 0; i < stats_pick_.size(); ++i) {
+      std::copy_n(rollout.obs.data() + stats_pick_[i] * bytes, bytes, stats_obs_.data() + i * bytes);
+    }
+    network_.forward(*stats_ws_, std::span<const std::uint8_t>(stats_obs_.data(), stats_pick_.size() * bytes), picked);
+    ws = stats_ws_.get();
   }
+  fisher_pass(*ws, picked);
+  seconds.fisher += seconds_since(start);
+  start = std::chrono::steady_clock::now();
+  std::vector<kfac::ConstMatrixView> a_rows;
+  std::vector<kfac::ConstMatrixView> g_rows;
+  for (std::size_t l = 0; l < layout.num_layers(); ++l) {
+    a_rows.push_back(ws->layer_inputs(l));
+    g_rows.push_back(ws->output_grads(l));
+  }
+  (void)optimizer_->accumulate_all_statistics(a_rows, g_rows, picked);
+  seconds.statistics = seconds_since(start);
+  return picked;
 }
 
 LearnerStats Learner::update(const Rollout& rollout, const expert::ExpertBatch* expert) {
@@ -70,10 +109,14 @@ LearnerStats Learner::update(const Rollout& rollout, const expert::ExpertBatch* 
   const auto n = static_cast<std::size_t>(batch);
   const auto actions = static_cast<std::size_t>(layout.num_actions());
   if (rollout.obs_bytes != layout.input_size()) throw_invalid_argument("learner: observation size mismatch");
+  LearnerStats stats;
 
+  auto start = std::chrono::steady_clock::now();
   network_.forward(rollout_ws_, rollout.obs, batch);
-  accumulate_fisher_statistics(batch);
+  stats.seconds.forward = seconds_since(start);
+  if (optimizer_->statistics_due()) stats.statistics_samples = accumulate_fisher_statistics(rollout, stats.seconds);
 
+  start = std::chrono::steady_clock::now();
   nn::discounted_returns<float>(rollout.rewards, rollout.dones, rollout.bootstrap_values, config_.gamma,
                                 std::span(returns_.data(), n));
   const nn::LossReport a2c = nn::a2c_loss<float>(
@@ -82,12 +125,13 @@ LearnerStats Learner::update(const Rollout& rollout, const expert::ExpertBatch* 
       std::span(d_logits_.data(), actions * n), std::span(d_values_.data(), n));
   network_.backward(rollout_ws_, std::span<const float>(d_logits_.data(), actions * n),
                     std::span<const float>(d_values_.data(), n), grads_);
+  stats.seconds.backward = seconds_since(start);
 
-  LearnerStats stats;
   stats.policy_loss = a2c.policy;
   stats.value_loss = a2c.value;
   stats.entropy = a2c.entropy;
   if (expert != nullptr && expert->size > 0 && config_.expert_coef > 0.0F) {
+    start = std::chrono::steady_clock::now();
     if (!expert_ws_ || expert->size > static_cast<std::size_t>(expert_ws_->max_batch())) {
       throw_invalid_argument("learner: expert batch larger than configured");
     }
@@ -100,34 +144,36 @@ LearnerStats Learner::update(const Rollout& rollout, const expert::ExpertBatch* 
     network_.backward(*expert_ws_, std::span<const float>(d_logits_.data(), actions * k), {}, grads_,
                       {.accumulate = true});
     stats.expert_loss = ex.expert;
+    stats.seconds.expert = seconds_since(start);
   }
 
-  // K-FAC works on row-major (out x in+1) layer matrices; the network stores column-major ones.
-  std::vector<kfac::ConstMatrixView> grad_views;
-  std::vector<kfac::MatrixView> weight_views;
+  // K-FAC updates the network's column-major out x (in+1) layer matrices in place.
+  start = std::chrono::steady_clock::now();
+  std::vector<kfac::ColConstMatrixView> grad_views;
+  std::vector<kfac::ColMatrixView> weight_views;
+  const std::span<const float> grads(grads_);
   for (std::size_t l = 0; l < layout.num_layers(); ++l) {
-    grad_rows_[l] = network_.view(std::span<const float>(grads_), l);
-    weight_rows_[l] = network_.layer_params(l);
-    grad_views.emplace_back(grad_rows_[l].data(), grad_rows_[l].rows(), grad_rows_[l].cols());
-    weight_views.emplace_back(weight_rows_[l].data(), weight_rows_[l].rows(), weight_rows_[l].cols());
+    const auto g = network_.view(grads, l);
+    auto w = network_.layer_params(l);
+    grad_views.emplace_back(g.data(), g.rows(), g.cols());
+    weight_views.emplace_back(w.data(), w.rows(), w.cols());
   }
   stats.report = optimizer_->step(grad_views, weight_views);
-  if (stats.report.kind != kfac::UpdateReport::Kind::kSkipped) {
-    for (std::size_t l = 0; l < layout.num_layers(); ++l) network_.layer_params(l) = weight_rows_[l];
-  }
+  stats.seconds.step = seconds_since(start);
   return stats;
 }
 
 void Learner::save_state(ByteWriter& out) const {
   optimizer_->save_state(out);
-  for (auto word : fisher_rng_.state()) out.put(word);
+  put_rng(out, fisher_rng_);
 }
 
 void Learner::load_state(ByteReader& in) {
-  optimizer_->load_state(in);
-  std::array<std::uint64_t, 4> state{};
-  for (auto& word : state) word = in.get<std::uint64_t>();
-  fisher_rng_.set_state(state);
+  // Parse everything, then commit: a damaged blob leaves the learner unchanged.
+  auto staged = optimizer_->stage_state(in);
+  const Rng rng = get_rng(in);
+  optimizer_->commit_state(std::move(staged));
+  fisher_rng_ = rng;
 }
 
 }  // namespace xacktr::runtime

@@ -141,6 +141,12 @@ TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) 
             f.eigen_max_dim = vv.get<int>();
           else if (kk == "lr_decay_updates")
             f.lr_decay_updates = vv.get<std::int64_t>();
+          else if (kk == "stats_sample_fraction")
+            f.stats_sample_fraction = vv.get<float>();
+          else if (kk == "stats_conv_location_stride")
+            f.stats_conv_location_stride = vv.get<int>();
+          else if (kk == "stats_interval_updates")
+            f.stats_interval_updates = vv.get<int>();
           else
             return false;
           return true;
@@ -224,7 +230,10 @@ std::string train_config_json(const TrainConfig& c) {
                {"refresh_lag_updates", f.refresh_lag_updates},
                {"background_refresh", f.background_refresh},
                {"eigen_max_dim", f.eigen_max_dim},
-               {"lr_decay_updates", f.lr_decay_updates}};
+               {"lr_decay_updates", f.lr_decay_updates},
+               {"stats_sample_fraction", f.stats_sample_fraction},
+               {"stats_conv_location_stride", f.stats_conv_location_stride},
+               {"stats_interval_updates", f.stats_interval_updates}};
   const auto& p = c.preprocess;
   j["preprocess"] = {{"frame_skip", p.frame_skip},
                      {"max_pool", p.max_pool},

@@ -2,11 +2,13 @@
 // the Kronecker product against the exact block Fisher where theory says they agree.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <vector>
 
 #include "kfac_test_util.h"
 #include "xacktr/core/error.h"
 #include "xacktr/kfac/kfac_optimizer.h"
+#include "xacktr/kfac/sampled_fisher.h"
 
 namespace xacktr::kfac {
 namespace {
@@ -18,7 +20,8 @@ using testing::random_rows;
 KfacConfig test_config() {
   KfacConfig c;
   c.background_refresh = false;
-  c.cold_iterations = 1;  // plain averaging of the first batch only
+  c.cold_iterations = 1;             // plain averaging of the first batch only
+  c.stats_conv_location_stride = 1;  // every location: the full-row conventions
   return c;
 }
 
@@ -192,6 +195,133 @@ TEST(KfacFactors, PlainAverageDuringColdIterationsThenExponentialDecay) {
   EXPECT_EQ(opt.factors(0).batches(), 5);
 }
 
+// Conv A from every stride-th patch row: one batch gives 1/rows_used sum over rows o, o+s, ...
+// (o = batches so far mod s); the same batch s times in the plain-averaging phase gives exactly
+// the full-row A. G always uses every row. Fully connected layers ignore the stride.
+TEST(KfacFactors, StridedConvAOverOneStrideCycleIsTheFullOne) {
+  Rng rng(11);
+  const TinyConv conv;  // 9 locations
+  const int n = 4, out = 3, stride = 3, t_count = conv.locations();
+  const auto images = random_images(rng, n, conv.c * conv.h * conv.w);
+  const RowMatrixXf a = conv.im2col(images);
+  const RowMatrixXf g = random_rows(rng, static_cast<Eigen::Index>(n) * t_count, out);
+  KfacConfig config = test_config();
+  config.stats_conv_location_stride = stride;
+  config.cold_iterations = stride;
+  KfacOptimizer opt({{LayerKind::kConv, conv.in_with_bias(), out, t_count, "conv"}}, config);
+  KfacOptimizer full({{LayerKind::kConv, conv.in_with_bias(), out, t_count, "conv"}}, test_config());
+  ASSERT_TRUE(full.accumulate_statistics(0, a, g, n));
+  ASSERT_TRUE(opt.accumulate_statistics(0, a, g, n));
+  Eigen::MatrixXd first = Eigen::MatrixXd::Zero(a.cols(), a.cols());
+  int used = 0;
+  for (Eigen::Index r = 0; r < a.rows(); r += stride, ++used) {
+    first += a.row(r).cast<double>().transpose() * a.row(r).cast<double>();
+  }
+  first /= used;
+  EXPECT_LT((opt.factors(0).a().cast<double>() - first).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_FLOAT_EQ(opt.factors(0).a()(a.cols() - 1, a.cols() - 1), 1.0F);  // still E[1 * 1]
+  EXPECT_LT((opt.factors(0).g() - full.factors(0).g()).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_GT((opt.factors(0).a() - full.factors(0).a()).cwiseAbs().maxCoeff(), 1e-3);  // a real subset
+  for (int b = 1; b < stride; ++b) ASSERT_TRUE(opt.accumulate_statistics(0, a, g, n));
+  EXPECT_LT((opt.factors(0).a() - full.factors(0).a()).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_LT((opt.factors(0).g() - full.factors(0).g()).cwiseAbs().maxCoeff(), 1e-5);
+
+  KfacOptimizer fc({{LayerKind::kFullyConnected, 4, 2, 1, "fc"}}, config);
+  KfacOptimizer fc_full({{LayerKind::kFullyConnected, 4, 2, 1, "fc"}}, test_config());
+  const RowMatrixXf fa = random_inputs(rng, 7, 4);
+  const RowMatrixXf fg = random_rows(rng, 7, 2);
+  ASSERT_TRUE(fc.accumulate_statistics(0, fa, fg, 7));
+  ASSERT_TRUE(fc_full.accumulate_statistics(0, fa, fg, 7));
+  EXPECT_EQ(fc.factors(0).a(), fc_full.factors(0).a());
+}
+
+// The rollout subset of stats_sample_fraction: fraction 1 is every sample (Rng untouched);
+// otherwise round(f * batch) distinct sorted indices, each included with frequency f.
+TEST(KfacStatisticsSamples, SubsetIsUniformAndFractionOneIsEverything) {
+  Rng rng(12);
+  std::vector<std::uint32_t> picked;
+  const auto before = rng.state();
+  choose_statistics_samples(20, 1.0F, rng, picked);
+  EXPECT_EQ(rng.state(), before);
+  ASSERT_EQ(picked.size(), 20U);
+  for (std::uint32_t i = 0; i < 20; ++i) EXPECT_EQ(picked[i], i);
+  EXPECT_EQ(statistics_sample_count(640, 0.125F), 80);
+  EXPECT_EQ(statistics_sample_count(20, 0.125F), 3);  // round(2.5) away from zero
+  EXPECT_EQ(statistics_sample_count(3, 0.01F), 1);    // at least one
+  std::vector<int> counts(20, 0);
+  const int draws = 2000;
+  for (int d = 0; d < draws; ++d) {
+    choose_statistics_samples(20, 0.25F, rng, picked);
+    ASSERT_EQ(picked.size(), 5U);
+    for (std::size_t i = 0; i < picked.size(); ++i) {
+      ASSERT_LT(picked[i], 20U);
+      if (i > 0) {
+        ASSERT_LT(picked[i - 1], picked[i]);  // sorted and distinct
+      }
+      ++counts[picked[i]];
+    }
+  }
+  for (const int c : counts) EXPECT_NEAR(c, draws / 4, 100);  // ~5 standard deviations
+  EXPECT_THROW(choose_statistics_samples(0, 0.5F, rng, picked), Error);
+  EXPECT_THROW(choose_statistics_samples(4, 0.0F, rng, picked), Error);
+}
+
+// Factors from random example subsets, plain-averaged over many updates, converge to the factors
+// of the whole batch (the subset is an unbiased sample of it): the error shrinks like
+// 1/sqrt(updates).
+TEST(KfacStatisticsSamples, SubsampledFactorsConvergeToTheFullBatchOnes) {
+  Rng rng(13);
+  const int batch = 64, in = 6, out = 3, updates = 1600;
+  const RowMatrixXf a = random_inputs(rng, batch, in);
+  const RowMatrixXf g = random_rows(rng, batch, out);
+  KfacConfig config = test_config();
+  config.cold_iterations = updates;  // plain mean over all updates
+  KfacOptimizer sub({{LayerKind::kFullyConnected, in, out, 1, "fc"}}, config);
+  KfacOptimizer full({{LayerKind::kFullyConnected, in, out, 1, "fc"}}, config);
+  ASSERT_TRUE(full.accumulate_statistics(0, a, g, batch));
+  std::vector<std::uint32_t> picked;
+  RowMatrixXf sa;
+  RowMatrixXf sg;
+  auto a_error = [&] { return (sub.factors(0).a() - full.factors(0).a()).norm() / full.factors(0).a().norm(); };
+  double first_error = 0.0;
+  double quarter_error = 0.0;
+  for (int u = 0; u < updates; ++u) {
+    choose_statistics_samples(batch, 0.125F, rng, picked);
+    const auto n = static_cast<Eigen::Index>(picked.size());
+    sa.resize(n, in);
+    sg.resize(n, out);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      sa.row(i) = a.row(picked[static_cast<std::size_t>(i)]);
+      sg.row(i) = g.row(picked[static_cast<std::size_t>(i)]);
+    }
+    ASSERT_TRUE(sub.accumulate_statistics(0, sa, sg, static_cast<int>(n)));
+    if (u == 0) first_error = a_error();
+    if (u + 1 == updates / 4) quarter_error = a_error();
+  }
+  const double g_error = (sub.factors(0).g() - full.factors(0).g()).norm() / full.factors(0).g().norm();
+  EXPECT_GT(first_error, 0.3);                // one subset of 8 is a poor estimate...
+  EXPECT_LT(a_error(), 0.04);                 // ...1600 of them average out (expected ~0.024)
+  EXPECT_LT(a_error(), 0.7 * quarter_error);  // 4x the updates: about half the error
+  EXPECT_LT(g_error, 0.06);
+}
+
+TEST(KfacFactors, StatisticsScheduleFollowsTheInterval) {
+  KfacConfig config = test_config();
+  config.stats_interval_updates = 3;
+  config.cold_iterations = 0;
+  KfacOptimizer opt({{LayerKind::kFullyConnected, 3, 2, 1, "fc"}}, config);
+  RowMatrixXf w = RowMatrixXf::Zero(2, 3);
+  const RowMatrixXf grad = RowMatrixXf::Ones(2, 3);
+  std::vector<ConstMatrixView> gv{ConstMatrixView(grad.data(), 2, 3)};
+  std::vector<MatrixView> wv{MatrixView(w.data(), 2, 3)};
+  std::vector<bool> due;
+  for (int u = 0; u < 7; ++u) {
+    due.push_back(opt.statistics_due());
+    (void)opt.step(gv, wv);
+  }
+  EXPECT_EQ(due, (std::vector<bool>{true, false, false, true, false, false, true}));
+}
+
 TEST(KfacFactors, ShapeMistakesAreInvalidArguments) {
   Rng rng(6);
   KfacOptimizer opt({{LayerKind::kConv, 5, 2, 3, "conv"}}, test_config());
@@ -204,6 +334,17 @@ TEST(KfacFactors, ShapeMistakesAreInvalidArguments) {
   KfacConfig bad = test_config();
   bad.refresh_lag_updates = bad.refresh_interval_updates + 1;
   EXPECT_THROW(KfacOptimizer({{LayerKind::kFullyConnected, 5, 2, 1, "fc"}}, bad), Error);
+  for (const float fraction : {0.0F, -0.5F, 1.5F, std::numeric_limits<float>::quiet_NaN()}) {
+    bad = test_config();
+    bad.stats_sample_fraction = fraction;
+    EXPECT_THROW(bad.validate(), Error);
+  }
+  bad = test_config();
+  bad.stats_conv_location_stride = 0;
+  EXPECT_THROW(bad.validate(), Error);
+  bad = test_config();
+  bad.stats_interval_updates = 0;
+  EXPECT_THROW(bad.validate(), Error);
 }
 
 }  // namespace

@@ -244,5 +244,56 @@ TEST(KfacSchedule, RefreshIsInstalledAtTheFixedUpdateFromTheSnapshotOfItsRequest
   EXPECT_EQ(refreshed, (std::vector<int>{3, 7, 11}));
 }
 
+// The zero-copy column-major step() and the row-major one give bit-identical weights over cold,
+// exact-damping and factored-damping updates (the network stores column-major matrices).
+TEST(KfacUpdate, ColumnMajorStepEqualsRowMajorStep) {
+  const std::vector<LayerShape> shapes = {{LayerKind::kConv, 7, 4, 9, "conv"},
+                                          {LayerKind::kFullyConnected, 13, 5, 1, "fc"}};
+  KfacConfig c;
+  c.background_refresh = false;
+  c.cold_iterations = 2;
+  c.refresh_interval_updates = 2;
+  c.refresh_lag_updates = 1;
+  c.eigen_max_dim = 10;  // conv: eigen, fc: Cholesky
+  KfacOptimizer row_opt(shapes, c);
+  KfacOptimizer col_opt(shapes, c);
+  Rng rng(17);
+  std::vector<RowMatrixXf> row_w;
+  std::vector<Eigen::MatrixXf> col_w;
+  for (const auto& s : shapes) {
+    row_w.push_back(random_rows(rng, s.out, s.in_with_bias, 0.1F));
+    col_w.emplace_back(row_w.back());
+  }
+  for (int u = 0; u < 6; ++u) {
+    std::vector<RowMatrixXf> grads;
+    std::vector<Eigen::MatrixXf> col_grads;
+    std::vector<ConstMatrixView> rg;
+    std::vector<MatrixView> rw;
+    std::vector<ColConstMatrixView> cg;
+    std::vector<ColMatrixView> cw;
+    for (std::size_t i = 0; i < shapes.size(); ++i) {
+      const auto& s = shapes[i];
+      const auto rows = static_cast<Eigen::Index>(4) * s.spatial_locations;
+      const RowMatrixXf a = random_inputs(rng, rows, s.in_with_bias);
+      const RowMatrixXf g = random_rows(rng, rows, s.out, 0.3F);
+      ASSERT_TRUE(row_opt.accumulate_statistics(static_cast<int>(i), a, g, 4));
+      ASSERT_TRUE(col_opt.accumulate_statistics(static_cast<int>(i), a, g, 4));
+      grads.push_back(random_rows(rng, s.out, s.in_with_bias));
+      col_grads.emplace_back(grads.back());
+    }
+    for (std::size_t i = 0; i < shapes.size(); ++i) {
+      rg.emplace_back(grads[i].data(), grads[i].rows(), grads[i].cols());
+      rw.emplace_back(row_w[i].data(), row_w[i].rows(), row_w[i].cols());
+      cg.emplace_back(col_grads[i].data(), col_grads[i].rows(), col_grads[i].cols());
+      cw.emplace_back(col_w[i].data(), col_w[i].rows(), col_w[i].cols());
+    }
+    const UpdateReport r1 = row_opt.step(rg, rw);
+    const UpdateReport r2 = col_opt.step(std::span<const ColConstMatrixView>(cg), std::span<ColMatrixView>(cw));
+    ASSERT_EQ(r1.kind, r2.kind);
+    EXPECT_EQ(r1.kind, u < 2 ? UpdateReport::Kind::kColdSgd : UpdateReport::Kind::kKfac);
+    for (std::size_t i = 0; i < shapes.size(); ++i) EXPECT_TRUE(Eigen::MatrixXf(row_w[i]) == col_w[i]) << u;
+  }
+}
+
 }  // namespace
 }  // namespace xacktr::kfac

@@ -71,7 +71,9 @@ std::vector<std::uint8_t> state_of(const KfacOptimizer& opt) {
 
 TEST(KfacSafety, NonFiniteStatisticsChangeNothing) {
   Rng rng(42);
-  KfacOptimizer opt(kNet, net_config(false));
+  KfacConfig config = net_config(false);
+  config.stats_conv_location_stride = 1;  // every row is read (strided A ignores unused rows)
+  KfacOptimizer opt(kNet, config);
   Driver d;
   (void)d.update(opt);
   const auto before = state_of(opt);
@@ -94,7 +96,7 @@ TEST(KfacSafety, NonFiniteGradientSkipsTheUpdate) {
   Driver d;
   for (int u = 0; u < 6; ++u) (void)d.update(opt);  // into the K-FAC phase
   const auto weights_before = d.weights;
-  std::vector<RowMatrixXf> velocity_before;
+  std::vector<Eigen::MatrixXf> velocity_before;
   for (int i = 0; i < 3; ++i) velocity_before.push_back(opt.velocity(i));
   const Eigen::MatrixXf a_before = opt.factors(1).a();
   std::vector<RowMatrixXf> grads;
@@ -209,6 +211,91 @@ TEST(KfacBackground, DestructionWithARefreshInFlight) {
     Driver d;
     for (int u = 0; u < 1 + k; ++u) (void)d.update(opt);  // request at 0 and 4
   }
+}
+
+// compute_threads 2 (statistics groups and the factored-damping solves on a helper thread) is
+// bit-identical to 1, and accumulate_all_statistics to per-layer accumulate_statistics.
+TEST(KfacThreads, TwoComputeThreadsAreBitIdenticalToOne) {
+  KfacConfig one = net_config(false);
+  one.compute_threads = 1;
+  KfacConfig two = net_config(false);
+  two.compute_threads = 2;
+  KfacOptimizer per_layer(kNet, one);
+  KfacOptimizer all_one(kNet, one);
+  KfacOptimizer all_two(kNet, two);
+  Driver dp;
+  Driver d1;
+  Driver d2;
+  // Drivers share the seed: the same statistics and gradients for all three.
+  for (int u = 0; u < 12; ++u) {
+    for (Driver* d : {&dp, &d1, &d2}) {
+      KfacOptimizer& opt = d == &dp ? per_layer : (d == &d1 ? all_one : all_two);
+      const int n = 5;
+      std::vector<RowMatrixXf> a;
+      std::vector<RowMatrixXf> g;
+      std::vector<ConstMatrixView> av;
+      std::vector<ConstMatrixView> gv;
+      for (const auto& s : kNet) {
+        const auto rows = static_cast<Eigen::Index>(n) * s.spatial_locations;
+        a.push_back(random_inputs(d->rng, rows, s.in_with_bias));
+        g.push_back(random_rows(d->rng, rows, s.out, 0.3F));
+      }
+      for (std::size_t i = 0; i < kNet.size(); ++i) {
+        av.emplace_back(a[i].data(), a[i].rows(), a[i].cols());
+        gv.emplace_back(g[i].data(), g[i].rows(), g[i].cols());
+      }
+      if (d == &dp) {
+        for (std::size_t i = 0; i < kNet.size(); ++i)
+          ASSERT_TRUE(opt.accumulate_statistics(static_cast<int>(i), a[i], g[i], n));
+      } else {
+        ASSERT_EQ(opt.accumulate_all_statistics(av, gv, n), 3);
+      }
+      std::vector<RowMatrixXf> grads;
+      std::vector<ConstMatrixView> gr;
+      std::vector<MatrixView> w;
+      for (const auto& s : kNet) grads.push_back(random_rows(d->rng, s.out, s.in_with_bias));
+      for (std::size_t i = 0; i < kNet.size(); ++i) {
+        gr.emplace_back(grads[i].data(), grads[i].rows(), grads[i].cols());
+        w.emplace_back(d->weights[i].data(), d->weights[i].rows(), d->weights[i].cols());
+      }
+      (void)opt.step(gr, w);
+    }
+  }
+  EXPECT_EQ(state_of(all_one), state_of(all_two));
+  EXPECT_EQ(state_of(all_one), state_of(per_layer));
+  for (std::size_t i = 0; i < kNet.size(); ++i) {
+    EXPECT_EQ(d1.weights[i], d2.weights[i]);
+    EXPECT_EQ(d1.weights[i], dp.weights[i]);
+  }
+  // Shape errors throw before any layer changes.
+  const auto before = state_of(all_two);
+  std::vector<RowMatrixXf> a{random_inputs(d1.rng, 45, 10), random_inputs(d1.rng, 5, 13), random_inputs(d1.rng, 4, 7)};
+  std::vector<RowMatrixXf> g{random_rows(d1.rng, 45, 4), random_rows(d1.rng, 5, 6), random_rows(d1.rng, 4, 3)};
+  std::vector<ConstMatrixView> av;
+  std::vector<ConstMatrixView> gv;
+  for (std::size_t i = 0; i < 3; ++i) {
+    av.emplace_back(a[i].data(), a[i].rows(), a[i].cols());
+    gv.emplace_back(g[i].data(), g[i].rows(), g[i].cols());
+  }
+  EXPECT_THROW((void)all_two.accumulate_all_statistics(av, gv, 5), Error);  // last layer has 4 rows
+  EXPECT_EQ(state_of(all_two), before);
+}
+
+// stage_state parses without changing anything; commit_state installs exactly what load_state
+// would.
+TEST(KfacState, StageThenCommitEqualsLoad) {
+  KfacOptimizer source(kNet, net_config(false));
+  Driver d;
+  for (int u = 0; u < 9; ++u) (void)d.update(source);
+  const auto saved = state_of(source);
+  KfacOptimizer target(kNet, net_config(false));
+  const auto fresh = state_of(target);
+  ByteReader in(saved, "kfac state");
+  auto staged = target.stage_state(in);
+  in.expect_end();
+  EXPECT_EQ(state_of(target), fresh);
+  target.commit_state(std::move(staged));
+  EXPECT_EQ(state_of(target), saved);
 }
 
 }  // namespace

@@ -16,6 +16,10 @@ namespace xacktr::kfac {
 using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using ConstMatrixView = Eigen::Map<const RowMatrixXf>;
 using MatrixView = Eigen::Map<RowMatrixXf>;
+// Column-major out x in_with_bias layer matrices (the network's own parameter layout): the
+// zero-copy step() entry point.
+using ColConstMatrixView = Eigen::Map<const Eigen::MatrixXf>;
+using ColMatrixView = Eigen::Map<Eigen::MatrixXf>;
 
 enum class LayerKind : std::uint8_t { kFullyConnected = 0, kConv = 1 };
 
@@ -70,6 +74,28 @@ struct KfacConfig {
   // ones kCholeskyFactoredDamping. Default 1024: only the 3137-input fc layer of the paper's net
   // is factored. Use a huge value for exact damping everywhere, 0 for factored everywhere.
   int eigen_max_dim = 1024;
+  // Statistics cost (docs/kfac.md, "Statistics subsampling"). The factors are expectations, so
+  // any unbiased subset of the rollout estimates them; the running average (window ~1 / (1 -
+  // stats_decay) = 100 batches) then averages the extra noise away.
+  //
+  // Fraction of the rollout's examples that go through the sampled-Fisher pass and into the
+  // statistics (drawn without replacement by the caller, see choose_statistics_samples). 1 = the
+  // whole rollout (Baselines). Default 0.125: 80 of the paper's 640 samples per update, still
+  // 8,000 examples per averaging window (more than the fc layer's 3,137 inputs).
+  float stats_sample_fraction = 0.125F;
+  // Conv layers only: the A factor is estimated from every stride-th patch row (rows offset,
+  // offset + stride, ... with offset = statistics batches so far mod stride), scaled by the rows
+  // actually used; G keeps every location (it is cheap). 1 = every location. Default 4: the conv
+  // A covariances (257/513/577 wide over 400/81/49 locations per example) are most of the
+  // statistics' cost; neighbouring patches overlap heavily, so every 4th still sees every pixel.
+  int stats_conv_location_stride = 4;
+  // Statistics are accumulated on updates u with u % stats_interval_updates == 0 (Baselines'
+  // stats accumulation period; KFAC-JAX's covariance update period). 1 = every update.
+  int stats_interval_updates = 1;
+  // Threads of the statistics (layers split into two fixed groups) and of the factored-damping
+  // preconditioning (the gradient split into two fixed halves): 1 or 2. The split does not depend
+  // on this value, so results are bit-identical for 1 and 2.
+  int compute_threads = 2;
   // Linear learning-rate decay to 0 over this many updates (Baselines' 'linear' schedule);
   // 0 = constant learning rate.
   std::int64_t lr_decay_updates = 0;
@@ -78,6 +104,10 @@ struct KfacConfig {
   void validate() const;
   [[nodiscard]] float effective_cold_learning_rate() const { return cold_learning_rate.value_or(learning_rate); }
 };
+
+// Number of examples a batch of `batch` contributes to the statistics: round(fraction * batch),
+// at least 1 and at most batch.
+[[nodiscard]] int statistics_sample_count(int batch, float fraction);
 
 // Throws kInvalidArgument unless the shape is consistent (positive sizes, fc has 1 location).
 void validate_layer_shape(const LayerShape& shape);

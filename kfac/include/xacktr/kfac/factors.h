@@ -28,10 +28,13 @@ class KroneckerFactors {
   // Folds one batch in: new = w * old + (1 - w) * batch with w = n / (n + 1) for the first
   // plain_average_batches batches (n = batches so far) and w = decay afterwards. Returns false,
   // with the reason in *reason, and changes nothing if a batch covariance is not finite.
+  // a_row_stride s >= 1 (conv layers): the batch A uses only rows o, o + s, o + 2s, ... with
+  // o = batches() mod s, as 1/rows_used sum a a^T (an estimate of the full-row A; averaged over s
+  // consecutive batches of the same data it equals the full one). G always uses every row.
   // `scratch` is caller-owned workspace (resized as needed). Shapes must have been validated.
   bool accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows, const Eigen::Ref<const RowMatrixXf>& g_rows,
-                  int batch_size, float decay, int plain_average_batches, Eigen::MatrixXf& scratch,
-                  std::string* reason);
+                  int batch_size, float decay, int plain_average_batches, Eigen::MatrixXf& scratch, std::string* reason,
+                  int a_row_stride = 1);
 
   [[nodiscard]] const Eigen::MatrixXf& a() const noexcept { return a_; }
   [[nodiscard]] const Eigen::MatrixXf& g() const noexcept { return g_; }
@@ -42,7 +45,6 @@ class KroneckerFactors {
   void load(ByteReader& in);
 
  private:
-  int locations_;
   Eigen::MatrixXf a_;  // symmetric, full storage
   Eigen::MatrixXf g_;
   std::int64_t batches_ = 0;

@@ -47,7 +47,9 @@ struct UpdateReport {
 };
 
 // Threading: single-threaded like Env (one thread at a time calls every method); it owns an
-// internal RefreshWorker thread when background_refresh is on and refresh_lag_updates > 0.
+// internal RefreshWorker thread when background_refresh is on and refresh_lag_updates > 0, and
+// accumulate_all_statistics() / step() run half their work on a short-lived helper thread when
+// compute_threads is 2 (joined before they return).
 class KfacOptimizer {
  public:
   // Throws kInvalidArgument on a bad config or shape.
@@ -62,10 +64,25 @@ class KfacOptimizer {
   bool accumulate_statistics(int layer, const Eigen::Ref<const RowMatrixXf>& a_rows,
                              const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size);
 
-  // One update of every layer's weights (spans in layer order). Wrong count or shape throws
+  // All layers at once (spans in layer order), the same result as accumulate_statistics per
+  // layer; the layers are split into two fixed groups run on compute_threads threads. Shape
+  // errors throw before anything changes; returns the number of layers whose batch was accepted
+  // (a rejected layer is logged and unchanged, as above).
+  int accumulate_all_statistics(std::span<const ConstMatrixView> a_rows, std::span<const ConstMatrixView> g_rows,
+                                int batch_size);
+
+  // One update of every layer's weights (spans in layer order), in place on column-major
+  // out x in_with_bias matrices (the network's layout: no copies). Wrong count or shape throws
   // kInvalidArgument. A non-finite gradient or update skips the update (logged; weights,
   // momentum and statistics unchanged; the update counter and refresh schedule still advance).
+  UpdateReport step(std::span<const ColConstMatrixView> gradients, std::span<ColMatrixView> weights);
+  // The same on row-major matrices (copies into column-major and back; tests and tools).
   UpdateReport step(std::span<const ConstMatrixView> gradients, std::span<MatrixView> weights);
+
+  // Whether the caller should accumulate statistics before the next step(): true on updates
+  // u with u % stats_interval_updates == 0 (u = update_count()). Advisory: accumulate_statistics
+  // accepts batches at any time.
+  [[nodiscard]] bool statistics_due() const noexcept { return update_count_ % config_.stats_interval_updates == 0; }
 
   // Recomputes the active preconditioner from the current factors, inline (tests, tools).
   // Returns false (keeping the old one) if that fails. A pending scheduled refresh is kept.
@@ -78,7 +95,7 @@ class KfacOptimizer {
   [[nodiscard]] const KfacConfig& config() const noexcept { return config_; }
   [[nodiscard]] InverseMethod inverse_method(int layer) const { return methods_.at(checked(layer)); }
   [[nodiscard]] const KroneckerFactors& factors(int layer) const { return factors_.at(checked(layer)); }
-  [[nodiscard]] const RowMatrixXf& velocity(int layer) const { return velocity_.at(checked(layer)); }
+  [[nodiscard]] const Eigen::MatrixXf& velocity(int layer) const { return velocity_.at(checked(layer)); }
   [[nodiscard]] std::int64_t update_count() const noexcept { return update_count_; }
   [[nodiscard]] bool has_preconditioner() const noexcept { return active_ != nullptr; }
 
@@ -89,10 +106,25 @@ class KfacOptimizer {
   // Restores a save_state blob written for the same layer shapes. Throws kBadInput naming the
   // problem (via the reader's source) and leaves the optimizer unchanged on failure.
   void load_state(ByteReader& in);
+  // load_state in two phases, for callers that parse more after it and must commit everything
+  // or nothing: stage_state parses and validates (throws kBadInput, changes nothing),
+  // commit_state installs a staged state (does not throw for a staged state).
+  struct StagedState;
+  struct StagedStateDeleter {
+    void operator()(StagedState* p) const noexcept;
+  };
+  using StagedStatePtr = std::unique_ptr<StagedState, StagedStateDeleter>;
+  [[nodiscard]] StagedStatePtr stage_state(ByteReader& in) const;
+  void commit_state(StagedStatePtr staged);
 
  private:
   struct Pending;
   [[nodiscard]] std::size_t checked(int layer) const;
+  void check_statistics(std::size_t i, const Eigen::Ref<const RowMatrixXf>& a_rows,
+                        const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size) const;
+  bool fold_statistics(std::size_t i, const Eigen::Ref<const RowMatrixXf>& a_rows,
+                       const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size, Eigen::MatrixXf& scratch,
+                       std::string* reason);
   [[nodiscard]] bool is_request_point(std::int64_t u) const;
   std::unique_ptr<RefreshJob> make_job(std::int64_t consume_at) const;
   PreconditionerSet compute_from_current() const;
@@ -105,16 +137,17 @@ class KfacOptimizer {
   std::vector<InverseMethod> methods_;
   std::vector<std::string> names_;
   std::vector<KroneckerFactors> factors_;
-  std::vector<RowMatrixXf> velocity_;
+  std::vector<Eigen::MatrixXf> velocity_;
   std::int64_t update_count_ = 0;
   std::int64_t kfac_steps_ = 0;  // committed K-FAC (not cold) updates
   std::unique_ptr<PreconditionerSet> active_;
   mutable std::unique_ptr<Pending> pending_;  // mutable: save_state settles an in-flight job
   std::unique_ptr<RefreshWorker> worker_;
   // Scratch (no state): reused buffers for statistics and preconditioning.
-  Eigen::MatrixXf stats_scratch_;
-  std::vector<RowMatrixXf> update_scratch_;
-  RowMatrixXf work_scratch_;
+  std::vector<int> stats_group_;      // statistics group (0 or 1) of each layer
+  Eigen::MatrixXf stats_scratch_[2];  // one per statistics group
+  std::vector<Eigen::MatrixXf> update_scratch_;
+  Eigen::MatrixXf work_scratch_;
 };
 
 }  // namespace xacktr::kfac

@@ -27,8 +27,12 @@ struct LayerPreconditioner {
   [[nodiscard]] bool compute(InverseMethod m, const Eigen::MatrixXf& a, const Eigen::MatrixXf& g, float eps,
                              std::string* failure);
 
-  // out = preconditioned gradient (same shape as grad). `work` is caller-owned scratch.
-  void apply(const Eigen::Ref<const RowMatrixXf>& grad, RowMatrixXf& out, RowMatrixXf& work) const;
+  // out = preconditioned gradient (column-major, same shape as grad). `work` is caller-owned
+  // scratch. kCholeskyFactoredDamping splits the solves into two fixed halves (rows for the A
+  // side, columns for the G side), the second on a helper thread when `parallel`; the result
+  // does not depend on `parallel`.
+  void apply(const Eigen::Ref<const Eigen::MatrixXf>& grad, Eigen::MatrixXf& out, Eigen::MatrixXf& work,
+             bool parallel = false) const;
 
   void save(ByteWriter& out) const;
   // Reads a record for a layer with factor dimensions (dim_a, dim_g); throws kBadInput.

@@ -12,7 +12,9 @@
 // Both are per-example (not divided by the batch size), as KroneckerFactors expects.
 #pragma once
 
+#include <cstdint>
 #include <span>
+#include <vector>
 
 #include "xacktr/core/rng.h"
 
@@ -29,5 +31,13 @@ struct SampledFisherConfig {
 void sample_fisher_output_gradients(std::span<const float> logits, std::span<const float> values, int num_actions,
                                     const SampledFisherConfig& config, Rng& rng, std::span<float> d_logits,
                                     std::span<float> d_values);
+
+// The rollout samples whose sampled-Fisher statistics are accumulated this update
+// (KfacConfig::stats_sample_fraction): statistics_sample_count(batch, fraction) distinct indices
+// in [0, batch), a uniform subset without replacement (the first entries of a partial
+// Fisher-Yates shuffle, one rng.uniform_below per picked sample), sorted ascending. With
+// fraction 1 it is 0..batch-1 and the Rng is not used. Throws kInvalidArgument if batch < 1 or
+// the fraction is not in (0, 1].
+void choose_statistics_samples(int batch, float fraction, Rng& rng, std::vector<std::uint32_t>& out);
 
 }  // namespace xacktr::kfac

@@ -4,12 +4,16 @@
 //
 // Per update, on the learner's own network and workspaces:
 //   1. forward(rollout obs), training mode
-//   2. sampled-Fisher output gradients (kfac/sampled_fisher.h) -> backward without parameter
-//      gradients -> per-layer accumulate_statistics(layer_inputs, output_grads)
+//   2. only when the optimizer's statistics are due (kfac stats_interval_updates): a random
+//      subset of the rollout (kfac stats_sample_fraction, drawn with the Fisher Rng) is forwarded
+//      on a small workspace (the whole rollout's workspace when the fraction is 1), sampled-Fisher
+//      output gradients (kfac/sampled_fisher.h) -> backward without parameter gradients ->
+//      per-layer accumulate_statistics(layer_inputs, output_grads)
 //   3. n-step returns with bootstrap, A2C loss output gradients -> backward into grads
 //   4. forward(expert obs) -> expert loss output gradients (scaled by lambda) -> backward,
 //      accumulated into grads
-//   5. K-FAC step on every layer; the new parameters are the network's params().
+//   5. K-FAC step on every layer, in place on the network's column-major parameters and
+//      gradients (no copies); the new parameters are the network's params().
 // Threading: one thread (the learner thread) owns a Learner.
 #pragma once
 
@@ -28,12 +32,24 @@
 
 namespace xacktr::runtime {
 
+// Wall seconds of the phases of one update (diagnostics only; nothing depends on them).
+struct LearnerPhaseSeconds {
+  double forward = 0;     // rollout forward
+  double fisher = 0;      // statistics subset forward + sampled-Fisher backward
+  double statistics = 0;  // accumulate_statistics, all layers
+  double backward = 0;    // returns, A2C loss and its backward
+  double expert = 0;      // expert forward, loss and backward
+  double step = 0;        // K-FAC step (includes waiting for a scheduled refresh)
+};
+
 struct LearnerStats {
   double policy_loss = 0;
   double value_loss = 0;
   double entropy = 0;
   double expert_loss = 0;  // -(1/k) sum adv_expert log pi(a_expert | s_expert)
   kfac::UpdateReport report;
+  int statistics_samples = 0;  // rollout samples that entered the statistics (0: not due)
+  LearnerPhaseSeconds seconds;
 };
 
 class Learner {
@@ -55,7 +71,9 @@ class Learner {
   void set_params(std::span<const float> params) { network_.set_params(params); }
 
  private:
-  void accumulate_fisher_statistics(int batch);
+  // Steps 2 of the header comment; returns the number of samples used.
+  int accumulate_fisher_statistics(const Rollout& rollout, LearnerPhaseSeconds& seconds);
+  void fisher_pass(nn::Workspace& ws, int batch);
 
   TrainConfig config_;
   nn::Network network_;
@@ -68,9 +86,10 @@ class Learner {
   std::vector<float> d_values_;
   std::vector<float> returns_;
   std::vector<float> advantages_;
-  // Row-major (out x in+1) copies for K-FAC, which exchanges row-major layer matrices.
-  std::vector<kfac::RowMatrixXf> grad_rows_;
-  std::vector<kfac::RowMatrixXf> weight_rows_;
+  // Statistics subset (stats_sample_fraction < 1): its workspace, sample indices and observations.
+  std::unique_ptr<nn::Workspace> stats_ws_;
+  std::vector<std::uint32_t> stats_pick_;
+  std::vector<std::uint8_t> stats_obs_;
 };
 
 // The K-FAC layer shapes of a network layout, in layer order.
