@@ -221,10 +221,13 @@ TEST(MontezumaLike, BootsWithSpecAndInfo) {
   EXPECT_NE(std::count(bytes.begin(), bytes.end(), bytes[0]), static_cast<std::ptrdiff_t>(bytes.size()));
 }
 
-TEST(MontezumaLike, ScriptedRouteCollectsTheKeyAndVisitsFiveRooms) {
-  Pilot p(11);
+// The route: the first key, the red door, rooms 0, 4, 5, 6, 7 and 11 (the seed moves the skulls
+// and the laser phase, so the controller has to adapt).
+void play_route(std::uint64_t seed) {
+  SCOPED_TRACE("seed " + std::to_string(seed));
+  Pilot p(seed);
   start_room_to_key(p);
-  if (HasFatalFailure()) return;
+  if (::testing::Test::HasFatalFailure()) return;
   // Back up: ladder down, over the skull, ladder up, jump to the rope, climb, jump to the floor.
   ASSERT_TRUE(p.walk_to(128));
   ASSERT_TRUE(p.hold_until_mode("DOWN", kModeClimb));
@@ -273,10 +276,36 @@ TEST(MontezumaLike, ScriptedRouteCollectsTheKeyAndVisitsFiveRooms) {
   ASSERT_TRUE(p.walk_to(152));
   ASSERT_TRUE(p.hold_until("RIGHT", [&] { return p.room() == 6; }));
   EXPECT_EQ(p.rooms(), (std::set<int>{0, 1, 4, 5, 6}));
+  // Room 6: through the two laser gates of the floor, each in an off phase, into room 7.
+  const auto wait_for_lasers_off = [&] {
+    return p.hold_until(
+               "NOOP", [&] { return p.get("laser_on") == 1; }, 200) &&
+           p.hold_until(
+               "NOOP", [&] { return p.get("laser_on") == 0; }, 200);
+  };
+  ASSERT_TRUE(p.walk_to(33));
+  ASSERT_TRUE(wait_for_lasers_off());
+  ASSERT_TRUE(p.walk_to(60));
+  ASSERT_TRUE(p.walk_to(97));
+  ASSERT_TRUE(wait_for_lasers_off());
+  ASSERT_TRUE(p.hold_until("RIGHT", [&] { return p.room() == 7; }));
+  // Room 7: the ladder by the entrance goes down into the vault (room 11).
+  ASSERT_TRUE(p.walk_to(24));
+  ASSERT_TRUE(p.hold_until("DOWN", [&] { return p.room() == 11; }));
+  ASSERT_TRUE(p.hold_until_mode("DOWN", kModeGround));
+  EXPECT_EQ(p.y(), 160);
+  EXPECT_EQ(p.rooms(), (std::set<int>{0, 1, 4, 5, 6, 7, 11}));
   EXPECT_EQ(p.lives_lost(), 0);
   EXPECT_EQ(p.get("lives"), 5);
   EXPECT_EQ(p.reward(), 500.0F);
   EXPECT_FALSE(p.terminal());
+}
+
+TEST(MontezumaLike, ScriptedRouteCollectsTheKeyAndVisitsSevenRooms) {
+  for (std::uint64_t seed : {11U, 12U, 13U}) {
+    play_route(seed);
+    if (HasFatalFailure()) return;
+  }
 }
 
 // Uniform random play from the start over many seeds: the fraction of 10,000-step runs that score
