@@ -236,6 +236,7 @@ void play_route(std::uint64_t seed) {
   ASSERT_TRUE(p.hold_until_mode("UP", kModeClimb));
   ASSERT_TRUE(p.hold_until_mode("UP", kModeGround));
   ASSERT_TRUE(p.walk_to(48));
+  p.step("NOOP");  // stand still: fire right after walking would jump sideways
   p.jump("FIRE");
   ASSERT_EQ(p.mode(), kModeRope);
   ASSERT_TRUE(p.hold_until("UP", [&] { return p.y() <= 84; }));
@@ -344,6 +345,35 @@ TEST(MontezumaLike, UniformRandomPlayRarelyScoresShort) {
 
 namespace xacktr::emu {
 namespace {
+
+// The jump arc is fixed: 20 frames, 12 pixels up and back; sideways with left/right held, or with
+// fire alone right after walking (so that keyboard play, one key at a time, can jump sideways).
+TEST(MontezumaLike, JumpsFollowAFixedArc) {
+  Pilot p(2);
+  p.repeat("RIGHT", 4);  // x 60
+  p.repeat("NOOP", 2);
+  std::vector<int> ys;
+  p.step("FIRE");
+  for (int i = 0; i < 20; ++i) {  // the fire frame starts it, 20 frames of arc follow
+    ys.push_back(p.y());
+    p.step("NOOP");
+  }
+  EXPECT_EQ(p.x(), 60);  // straight up
+  EXPECT_EQ(*std::min_element(ys.begin(), ys.end()), 48 - 12);
+  EXPECT_EQ(p.y(), 48);
+  EXPECT_EQ(p.mode(), kModeGround);
+  p.step("RIGHTFIRE");
+  p.repeat("NOOP", 20);
+  EXPECT_EQ(p.x(), 80);  // 20 pixels sideways
+  EXPECT_EQ(p.y(), 48);
+  EXPECT_EQ(p.mode(), kModeGround);
+  p.repeat("LEFT", 3);  // x 77, walking
+  p.step("FIRE");
+  p.repeat("NOOP", 20);
+  EXPECT_EQ(p.x(), 57);
+  EXPECT_EQ(p.y(), 48);
+  EXPECT_EQ(p.lives_lost(), 0);
+}
 
 TEST(MontezumaLike, HighFallsCostLivesAndTheFifthDeathEndsTheEpisode) {
   Pilot p(5);

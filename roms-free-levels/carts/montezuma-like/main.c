@@ -85,6 +85,7 @@ static signed int fall_top; /* y where the current jump or fall started (room ch
 static unsigned char rope_cooldown;
 static unsigned char facing; /* XC_ATTR_HFLIP when facing left */
 static unsigned char anim;
+static unsigned char walked; /* 1 if the player walked (or pointed, on a rope) in the last frame */
 static unsigned char dying;
 static unsigned char skull_active;
 static unsigned char skull_y;
@@ -358,10 +359,21 @@ static void land(void) {
 }
 
 /* ---- the player's modes ----------------------------------------------------------------------- */
+/* The jump goes the way left/right is held; with neither, the way the player walked in the last
+ * frame (or, from a rope, faces): so fire alone while running jumps sideways, as a keyboard player
+ * (one key at a time) needs. */
 static void start_jump(void) {
   mode = MODE_JUMP;
   jump_frame = 0;
-  jump_dx = (joy & XC_JOY_LEFT) ? -1 : (joy & XC_JOY_RIGHT) ? 1 : 0;
+  if (joy & XC_JOY_LEFT) {
+    jump_dx = -1;
+  } else if (joy & XC_JOY_RIGHT) {
+    jump_dx = 1;
+  } else if (walked) {
+    jump_dx = facing ? -1 : 1;
+  } else {
+    jump_dx = 0;
+  }
   fall_top = player_y;
 }
 
@@ -391,7 +403,10 @@ static void update_ground(void) {
   }
   if (joy & (XC_JOY_LEFT | XC_JOY_RIGHT)) {
     facing = (joy & XC_JOY_LEFT) ? XC_ATTR_HFLIP : 0;
-    if (step_x((joy & XC_JOY_LEFT) ? -1 : 1)) ++anim;
+    if (step_x((joy & XC_JOY_LEFT) ? -1 : 1)) {
+      ++anim;
+      walked = 2; /* still set when the next frame's code runs */
+    }
     if (!supported_at(player_y)) start_fall();
   }
 }
@@ -425,8 +440,11 @@ static void update_climb(void) {
 }
 
 static void update_rope(void) {
-  if ((joy & XC_JOY_FIRE) && (joy & (XC_JOY_LEFT | XC_JOY_RIGHT))) {
+  if (joy & (XC_JOY_LEFT | XC_JOY_RIGHT)) {
     facing = (joy & XC_JOY_LEFT) ? XC_ATTR_HFLIP : 0;
+    walked = 2;
+  }
+  if ((joy & XC_JOY_FIRE) && ((joy & (XC_JOY_LEFT | XC_JOY_RIGHT)) || walked)) {
     start_jump();
     rope_cooldown = 16;
     return;
@@ -627,6 +645,7 @@ void main(void) {
       if (--dying == 0) respawn();
     } else {
       if (rope_cooldown) --rope_cooldown;
+      if (walked) --walked;
       update_skull();
       switch (mode) {
         case MODE_GROUND:
