@@ -1,6 +1,8 @@
 // xacktr metrics watch|record: consumers of the DDS metrics topics (docs/metrics.md).
 #include <atomic>
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 
 #include "commands.h"
 #include "xacktr/metrics/consumers.h"
@@ -28,6 +30,15 @@ metrics::StopConditions stop_conditions(const MetricsArgs& a) {
   return until;
 }
 
+// The exit code of watch/record (130 when stopped by SIGINT/SIGTERM). main() maps every CLI11
+// error to the usage code 2, so a non-zero code leaves here directly; watch/record have released
+// DDS and flushed and closed their output by now.
+void exit_with(int rc) {
+  if (rc == 0) return;
+  std::fflush(stdout);
+  std::exit(rc);
+}
+
 }  // namespace
 
 void add_metrics_command(CLI::App& app) {
@@ -48,8 +59,7 @@ void add_metrics_command(CLI::App& app) {
     o.run_filter = a->run;
     o.ansi = !a->plain;
     o.until = stop_conditions(*a);
-    const int rc = metrics::watch_metrics(o);
-    if (rc != 0) throw CLI::RuntimeError(rc);
+    exit_with(metrics::watch_metrics(o));
   });
   auto* record = cmd->add_subcommand("record", "Write every received sample to a CSV file");
   common(record);
@@ -60,8 +70,7 @@ void add_metrics_command(CLI::App& app) {
     o.run_filter = a->run;
     o.out = a->out;
     o.until = stop_conditions(*a);
-    const int rc = metrics::record_metrics(o);
-    if (rc != 0) throw CLI::RuntimeError(rc);
+    exit_with(metrics::record_metrics(o));
   });
 }
 

@@ -1,12 +1,15 @@
 // xacktr train --env ENV [--expert FILE] [--frames N] --out DIR [--config FILE] [--resume]
 // Expert-augmented ACKTR; progress on stdout, logs and checkpoints in the run folder. SIGINT or
 // SIGTERM stops cleanly with a final checkpoint (resume with --resume).
+#include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <string>
 
 #include "commands.h"
 #include "frames_option.h"
 #include "xacktr/core/error.h"
+#include "xacktr/core/log.h"
 #include "xacktr/metrics/exporter.h"
 #include "xacktr/runtime/actor_pool.h"
 #include "xacktr/runtime/plot.h"
@@ -32,6 +35,7 @@ struct TrainArgs {
   int eval_interval = -1;
   std::string plot;
   int dds_domain = 0;
+  double dds_wait_seconds = 0;
   bool no_dds = false;
 };
 
@@ -71,6 +75,12 @@ void run_train(const TrainArgs& a) {
     exporter = std::make_unique<metrics::Exporter>(
         metrics::ExporterOptions{.run_id = run_id, .domain_id = static_cast<std::uint32_t>(a.dds_domain)});
     metrics::Exporter* ex = exporter.get();
+    if (a.dds_wait_seconds > 0 && ex->available()) {
+      const auto timeout = std::chrono::milliseconds(static_cast<long>(a.dds_wait_seconds * 1000));
+      std::printf("waiting up to %.1f s for a metrics subscriber...\n", a.dds_wait_seconds);
+      std::fflush(stdout);
+      if (!ex->wait_for_readers(timeout)) log_warn("metrics: no subscriber matched; training without waiting longer");
+    }
     hooks.on_progress = [ex](const runtime::ProgressRow& r) {
       (void)ex->publish(metrics::ProgressSample{.update = static_cast<std::uint64_t>(r.update),
                                                 .frames = static_cast<std::uint64_t>(r.frames),
@@ -85,6 +95,16 @@ void run_train(const TrainArgs& a) {
                                                 .kl_clip_scale = r.kl_scale,
                                                 .learning_rate = r.learning_rate,
                                                 .elapsed_seconds = r.seconds});
+    };
+    hooks.on_health = [ex](const runtime::HealthReport& h) {
+      metrics::HealthSample sample;
+      sample.update = static_cast<std::uint64_t>(h.update);
+      for (const auto& r : h.rings) sample.rings.push_back({r.name, r.depth, r.capacity});
+      for (const auto& t : h.threads) sample.threads.push_back({t.name, static_cast<float>(t.busy_fraction)});
+      sample.parameter_version = h.parameter_version;
+      sample.max_parameter_lag = h.max_parameter_lag;
+      sample.mean_parameter_lag = h.mean_parameter_lag;
+      (void)ex->publish(std::move(sample));
     };
     hooks.on_episode = [ex](const runtime::EpisodeRecord& e) {
       (void)ex->publish(metrics::EpisodeEndSample{.env_id = static_cast<std::uint32_t>(e.env_index),
@@ -104,8 +124,21 @@ void run_train(const TrainArgs& a) {
   std::printf("done: %lld updates, %lld frames, %lld episodes, return mean %.3f median %.3f, %.0f frames/s\n",
               static_cast<long long>(p.update), static_cast<long long>(p.frames), static_cast<long long>(p.episodes),
               p.mean_return, p.median_return, p.frames_per_second);
-  std::printf("time: wall %.1f s; inference thread acting %.1f s, waiting %.1f s; learner busy %.1f s, idle %.1f s\n",
-              t.wall, t.acting, t.waiting, t.learner, t.learner_idle);
+  const double other = t.wall - t.acting - t.inference - t.waiting;
+  std::printf("time: wall %.1f s\n", t.wall);
+  std::string per_thread;
+  for (std::size_t i = 0; i < t.actor_busy.size(); ++i) {
+    char part[48];
+    std::snprintf(part, sizeof part, "%s%.1f", i == 0 ? "" : " ", t.actor_busy[i]);
+    per_thread += part;
+  }
+  std::printf("  emulation + preprocessing: %.1f s (%s: %s s)\n", t.emulation,
+              config.actor_threads > 0 ? "actor threads" : "on the inference thread", per_thread.c_str());
+  std::printf(
+      "  inference thread: inference %.1f s, env steps %.1f s (%s), waiting for the learner %.1f s, other %.1f s\n",
+      t.inference, t.acting, config.actor_threads > 0 ? "waiting for the actor threads" : "stepping them itself",
+      t.waiting, other);
+  std::printf("  learner thread: busy %.1f s, idle %.1f s\n", t.learner, t.learner_idle);
   std::printf("checkpoint: %s\n", trainer.checkpoint_path().string().c_str());
   if (!a.plot.empty()) {
     runtime::plot_run(config.out_dir, a.plot);
@@ -137,6 +170,10 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--plot", a->plot, "Write the training curve PNG here at the end");
   cmd->add_option("--dds-domain", a->dds_domain, "DDS domain for the metrics topics (xacktr metrics watch)")
       ->check(CLI::Range(0, 230));
+  cmd->add_option("--dds-wait", a->dds_wait_seconds,
+                  "Wait up to this many seconds for a metrics subscriber before training (best-effort samples "
+                  "written before it is matched are lost)")
+      ->check(CLI::Range(0.0, 3600.0));
   cmd->add_flag("--no-dds", a->no_dds, "Do not publish metrics over DDS");
   cmd->add_flag("--resume", a->resume, "Continue from <out>/checkpoint.xckpt");
   cmd->callback([a] { run_train(*a); });

@@ -238,7 +238,8 @@ std::string WatchState::render(bool ansi) const {
       std::snprintf(busy, sizeof busy, " %.0f%%", 100.0 * static_cast<double>(t.busy_fraction));
       threads += " " + t.name + busy;
     }
-    line("%-24.24s lag max %u mean %.2f | rings:%s | busy:%s | exported %llu dropped %llu", id.c_str(),
+    line("%-24.24s update %llu params v%llu lag max %u mean %.2f | rings:%s | busy:%s | exported %llu dropped %llu",
+         id.c_str(), static_cast<unsigned long long>(h.update), static_cast<unsigned long long>(h.parameter_version),
          h.max_parameter_lag, h.mean_parameter_lag, rings.c_str(), threads.c_str(),
          static_cast<unsigned long long>(h.metrics_published), static_cast<unsigned long long>(h.metrics_dropped));
   }

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <string>
 
 #include "xacktr/core/error.h"
 #include "xacktr/core/hash.h"
@@ -39,7 +40,8 @@ ActorPool::ActorPool(std::vector<std::unique_ptr<emu::Env>> envs, ActorPoolOptio
   truncated_.assign(static_cast<std::size_t>(n), 0);
   counters_.assign(static_cast<std::size_t>(n), {});
   finished_scratch_.assign(static_cast<std::size_t>(n), {});
-  for (int i = 0; i < n; ++i) reset_env(i);
+  current_ = obs_;
+  for (int i = 0; i < n; ++i) reset_env(i, obs_.data());
 
   const int threads = std::min(options_.threads, n);
   slice_begin_ = {0, n};  // zero threads: the driver steps everything as "thread" 0
@@ -59,7 +61,7 @@ ActorPool::~ActorPool() {
   for (auto& t : threads_) t.join();
 }
 
-void ActorPool::reset_env(int i) {
+void ActorPool::reset_env(int i, std::uint8_t* target) {
   auto& env = *envs_[static_cast<std::size_t>(i)];
   const std::uint64_t seed = episode_seed(options_.seed, i, counters_[static_cast<std::size_t>(i)].episodes);
   if (options_.reset_fn) {
@@ -67,15 +69,15 @@ void ActorPool::reset_env(int i) {
   } else {
     env.reset(seed);
   }
-  copy_observation(i);
+  copy_observation(i, target);
 }
 
-void ActorPool::copy_observation(int i) {
+void ActorPool::copy_observation(int i, std::uint8_t* target) {
   const emu::FrameView f = envs_[static_cast<std::size_t>(i)]->frame();
-  std::memcpy(obs_.data() + obs_bytes_ * static_cast<std::size_t>(i), f.data, obs_bytes_);
+  std::memcpy(target + obs_bytes_ * static_cast<std::size_t>(i), f.data, obs_bytes_);
 }
 
-void ActorPool::step_slice(int thread, std::span<const int> actions) {
+void ActorPool::step_slice(int thread, std::span<const int> actions, std::uint8_t* target) {
   const std::int64_t t0 = now_ns();
   for (int i = slice_begin_[static_cast<std::size_t>(thread)]; i < slice_begin_[static_cast<std::size_t>(thread) + 1];
        ++i) {
@@ -91,9 +93,9 @@ void ActorPool::step_slice(int thread, std::span<const int> actions) {
       ++c.episodes;
       c.episode_return = 0;
       c.episode_length = 0;
-      reset_env(i);
+      reset_env(i, target);
     } else {
-      copy_observation(i);
+      copy_observation(i, target);
     }
   }
   busy_ns_[static_cast<std::size_t>(thread)]->fetch_add(now_ns() - t0, std::memory_order_relaxed);
@@ -105,20 +107,31 @@ void ActorPool::actor_main(int thread) {
     generation_.wait(seen, std::memory_order_acquire);  // pairs with step()'s release increment
     seen = generation_.load(std::memory_order_acquire);
     if (stop_.load(std::memory_order_relaxed)) return;
-    step_slice(thread, pending_actions_);
+    step_slice(thread, pending_actions_, pending_target_);
     // acq_rel: the release publishes this slice's results; the driver's acquire load of 0 sees
     // every slice through the release sequence of these read-modify-writes.
     if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) pending_.notify_one();
   }
 }
 
-void ActorPool::step(std::span<const int> actions) {
+void ActorPool::step(std::span<const int> actions) { step_into(actions, obs_.data()); }
+
+void ActorPool::step(std::span<const int> actions, std::span<std::uint8_t> target) {
+  if (target.size() != obs_.size()) {
+    throw_invalid_argument("actor pool: observation target of " + std::to_string(target.size()) + " bytes, expected " +
+                           std::to_string(obs_.size()));
+  }
+  step_into(actions, target.data());
+}
+
+void ActorPool::step_into(std::span<const int> actions, std::uint8_t* target) {
   if (actions.size() != envs_.size()) throw_invalid_argument("actor pool: one action per env expected");
   for (std::size_t i = 0; i < actions.size(); ++i) emu::check_action(envs_[i]->spec(), actions[i]);
   if (threads_.empty()) {
-    step_slice(0, actions);
+    step_slice(0, actions, target);
   } else {
     pending_actions_ = actions;
+    pending_target_ = target;
     pending_.store(static_cast<int>(threads_.size()), std::memory_order_relaxed);
     generation_.fetch_add(1, std::memory_order_release);  // publishes actions and pending_
     generation_.notify_all();
@@ -128,6 +141,7 @@ void ActorPool::step(std::span<const int> actions) {
       left = pending_.load(std::memory_order_acquire);
     }
   }
+  current_ = std::span<const std::uint8_t>(target, obs_.size());
   for (std::size_t i = 0; i < envs_.size(); ++i) {
     if (dones_[i] != 0) finished_.push_back(finished_scratch_[i]);
   }
@@ -136,6 +150,13 @@ void ActorPool::step(std::span<const int> actions) {
 std::vector<EpisodeRecord> ActorPool::take_finished_episodes() {
   std::vector<EpisodeRecord> out;
   out.swap(finished_);
+  return out;
+}
+
+std::vector<double> ActorPool::busy_seconds() const {
+  std::vector<double> out;
+  // Relaxed: statistics, added by the actor threads with relaxed increments.
+  for (const auto& b : busy_ns_) out.push_back(static_cast<double>(b->load(std::memory_order_relaxed)) * 1e-9);
   return out;
 }
 
@@ -149,7 +170,8 @@ std::vector<double> ActorPool::busy_fractions() const {
 void ActorPool::set_counters(const std::vector<EnvCounters>& counters) {
   if (counters.size() != counters_.size()) throw_invalid_argument("actor pool: counter count mismatch");
   counters_ = counters;
-  for (int i = 0; i < size(); ++i) copy_observation(i);
+  for (int i = 0; i < size(); ++i) copy_observation(i, obs_.data());
+  current_ = obs_;
 }
 
 }  // namespace xacktr::runtime

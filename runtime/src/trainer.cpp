@@ -1,9 +1,13 @@
 #include "xacktr/runtime/trainer.h"
 
 #include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <deque>
+#include <string>
 #include <thread>
 
 #include "xacktr/core/error.h"
@@ -54,6 +58,58 @@ std::string format_duration(double s) {
   return buf;
 }
 
+// The busy time of one thread, readable at any moment from another thread (runtime health) and
+// exact also while the thread is in the middle of a busy stretch. One atomic word holds either
+// 2 * total_ns (idle) or 2 * (start_ns - total_ns) + 1 (busy since start_ns), times in ns since
+// the clock's origin; so busy_ns(now) is total_ns, or now - (start_ns - total_ns) while busy.
+// Threading: begin()/end() from the owning thread only; busy_ns() from any thread.
+class BusyClock {
+ public:
+  explicit BusyClock(Clock::time_point origin) : origin_(origin) {}
+  void begin() noexcept {
+    const std::int64_t total = word_.load(std::memory_order_relaxed) / 2;  // own writes only
+    word_.store(2 * (now_ns() - total) + 1, std::memory_order_relaxed);
+  }
+  void end() noexcept {
+    const std::int64_t offset = word_.load(std::memory_order_relaxed) / 2;  // own writes only
+    word_.store(2 * (now_ns() - offset), std::memory_order_relaxed);
+  }
+  // Relaxed: a statistic; the reader needs no ordering with the owner's other memory.
+  [[nodiscard]] std::int64_t busy_ns() const noexcept {
+    const std::int64_t word = word_.load(std::memory_order_relaxed);
+    return (word & 1) != 0 ? now_ns() - word / 2 : word / 2;
+  }
+
+ private:
+  [[nodiscard]] std::int64_t now_ns() const noexcept {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - origin_).count();
+  }
+  Clock::time_point origin_;
+  std::atomic<std::int64_t> word_{0};
+};
+
+// What the learner thread reports per update.
+struct UpdateOutcome {
+  LearnerStats stats;
+  std::uint32_t policy_lag = 0;  // learner's version (= rollout index) - the rollout's policy_version
+};
+
+// Interval bookkeeping of the health reports; inference thread only.
+struct HealthMeter {
+  Clock::time_point last;
+  std::vector<double> actor_busy;  // ActorPool::busy_seconds() at `last`
+  std::int64_t learner_busy_ns = 0;
+  double inference_blocked = 0;  // seconds, at `last`
+  std::uint32_t max_lag = 0;     // since `last`
+  std::uint64_t lag_sum = 0;
+  std::uint64_t lag_count = 0;
+};
+
+double busy_share(double busy_seconds, double interval_seconds) {
+  if (!(interval_seconds > 0)) return 0.0;
+  return std::clamp(busy_seconds / interval_seconds, 0.0, 1.0);
+}
+
 }  // namespace
 
 struct Trainer::Impl {
@@ -83,6 +139,10 @@ struct Trainer::Impl {
   std::deque<double> recent_returns;
   LearnerStats last_stats;
 
+  // Inference-thread time accounting (TimeBreakdown), seconds.
+  double acting_seconds = 0;
+  double inference_seconds = 0;
+
   explicit Impl(const TrainConfig& c, TrainerHooks h, const nn::Architecture& a)
       : config(c),
         hooks(std::move(h)),
@@ -103,12 +163,14 @@ struct Trainer::Impl {
     if (hooks.on_episode) hooks.on_episode(e);
   }
 
-  // Runs the policy on the pool's observations; writes actions and values.
-  void act(std::span<std::int32_t> actions, std::span<float> values) {
-    inference_net.forward(*inference_ws, pool->observations(), pool->size());
+  // Runs the policy on a batch of observations (one per env); writes actions and values.
+  void act(std::span<const std::uint8_t> obs, std::span<std::int32_t> actions, std::span<float> values) {
+    const auto from = Clock::now();
+    inference_net.forward(*inference_ws, obs, pool->size());
     nn::sample_actions<float>(inference_ws->logits(), action_rng, actions);
     const auto v = inference_ws->values();
     std::copy(v.begin(), v.end(), values.begin());
+    inference_seconds += seconds_since(from);
   }
 
   void fetch_params(std::uint64_t at_least) {
@@ -122,31 +184,45 @@ struct Trainer::Impl {
     if (channel->try_fetch(inference_params, inference_version)) inference_net.set_params(inference_params);
   }
 
+  // Acts T steps into `r`. The actor threads write each step's observations straight into the
+  // rollout's slot t+1; only slot 0 is copied, once per rollout, from the pool's own buffer, where
+  // the last step of the previous rollout (whose buffer the learner may still be reading) left it.
   void collect_rollout(Rollout& r, std::vector<int>& step_actions) {
     const int n = pool->size();
     const auto nn_ = static_cast<std::size_t>(n);
+    const std::size_t batch_bytes = nn_ * r.obs_bytes;
     std::vector<std::int32_t> actions(nn_);
     std::vector<float> values(nn_);
+    auto slot = [&](int t) {
+      return std::span<std::uint8_t>(r.obs.data() + static_cast<std::size_t>(t) * batch_bytes, batch_bytes);
+    };
+    std::copy(pool->observations().begin(), pool->observations().end(), slot(0).begin());
     for (int t = 0; t < r.steps; ++t) {
       const auto base = static_cast<std::size_t>(t) * nn_;
-      std::copy(pool->observations().begin(), pool->observations().end(),
-                r.obs.begin() + static_cast<std::ptrdiff_t>(base * r.obs_bytes));
-      act(actions, values);
+      act(slot(t), actions, values);
       for (std::size_t i = 0; i < nn_; ++i) {
         r.actions[base + i] = actions[i];
         r.values[base + i] = values[i];
         step_actions[i] = actions[i];
       }
-      pool->step(step_actions);
+      const auto step_from = Clock::now();
+      if (t + 1 < r.steps) {
+        pool->step(step_actions, slot(t + 1));
+      } else {
+        pool->step(step_actions);
+      }
+      acting_seconds += seconds_since(step_from);
       for (std::size_t i = 0; i < nn_; ++i) {
         r.rewards[base + i] = pool->rewards()[i];
         r.dones[base + i] = pool->dones()[i];
       }
       for (const auto& e : pool->take_finished_episodes()) record_episode(e);
     }
+    const auto from = Clock::now();
     inference_net.forward(*inference_ws, pool->observations(), n);
     const auto v = inference_ws->values();
     std::copy(v.begin(), v.end(), r.bootstrap_values.begin());
+    inference_seconds += seconds_since(from);
   }
 };
 
@@ -327,44 +403,87 @@ TrainProgress Trainer::run() {
 
   SpscRing<int> full(2);
   SpscRing<int> free_buffers(2);
-  SpscRing<LearnerStats> stats_ring(64);
+  SpscRing<UpdateOutcome> stats_ring(64);
   (void)free_buffers.try_push(0);
   (void)free_buffers.try_push(1);
   const bool has_expert = static_cast<bool>(m.hooks.expert_source) && config_.expert_coef > 0.0F;
-  double learner_busy = 0;
-  double learner_idle = 0;
+  BusyClock learner_clock(start);  // learner thread's busy time, read live by the health reports
+  double learner_idle = 0;         // learner thread only until it is joined
+  const std::vector<double> actor_busy_at_start = m.pool->busy_seconds();
+  m.acting_seconds = 0;
+  m.inference_seconds = 0;
 
   std::thread learner_thread([&] {
     int idx = 0;
     auto idle_from = Clock::now();
     while (full.pop(idx)) {
       learner_idle += seconds_since(idle_from);
-      const auto busy_from = Clock::now();
+      learner_clock.begin();
       Rollout& r = m.rollouts[static_cast<std::size_t>(idx)];
+      // The learner's parameters are version r.index now (it has applied updates 0..index-1).
+      const auto version = static_cast<std::uint64_t>(r.index);
+      const std::uint32_t lag = version > r.policy_version ? static_cast<std::uint32_t>(version - r.policy_version) : 0;
       const expert::ExpertBatch* batch = nullptr;
       if (has_expert) {
         m.hooks.expert_source->next(static_cast<std::size_t>(config_.expert_batch), m.expert_rng, m.expert_batch);
         batch = &m.expert_batch;
       }
-      LearnerStats stats = m.learner->update(r, batch);
-      m.channel->publish(m.learner->params(), static_cast<std::uint64_t>(r.index + 1));
-      (void)stats_ring.push(std::move(stats));
+      UpdateOutcome outcome{m.learner->update(r, batch), lag};
+      // Ended before the publication, so a report made after fetching this version counts all of it.
+      learner_clock.end();
+      m.channel->publish(m.learner->params(), version + 1);
+      (void)stats_ring.push(std::move(outcome));
       (void)free_buffers.push(idx);
-      learner_busy += seconds_since(busy_from);
       idle_from = Clock::now();
     }
   });
 
   std::vector<int> step_actions(static_cast<std::size_t>(m.pool->size()));
   std::int64_t pushed = m.update;  // rollouts handed to the learner
-  double acting = 0;
   double waiting = 0;
+  const int actor_threads = m.pool->threads();
+  HealthMeter meter{.last = start, .actor_busy = actor_busy_at_start};
+
+  auto report_health = [&] {
+    const auto now = Clock::now();
+    const double interval = std::chrono::duration<double>(now - meter.last).count();
+    HealthReport h;
+    h.update = m.update;
+    h.interval_seconds = interval;
+    auto ring = [](std::string name, const auto& q) {
+      return RingHealth{std::move(name), static_cast<std::uint32_t>(q.size_approx()),
+                        static_cast<std::uint32_t>(q.capacity())};
+    };
+    h.rings = {ring("rollouts", full), ring("free-rollouts", free_buffers), ring("learner-stats", stats_ring)};
+    // Blocked: waiting for parameters or a buffer, and (with actor threads) for the envs' step.
+    const double blocked = waiting + (actor_threads > 0 ? m.acting_seconds : 0.0);
+    h.threads.push_back({"inference", busy_share(interval - (blocked - meter.inference_blocked), interval)});
+    const std::int64_t learner_busy_ns = learner_clock.busy_ns();
+    h.threads.push_back(
+        {"learner", busy_share(static_cast<double>(learner_busy_ns - meter.learner_busy_ns) * 1e-9, interval)});
+    // Actors last: a consumer that cuts a long list (the DDS sample keeps 64) loses actors only.
+    const std::vector<double> actor_busy = m.pool->busy_seconds();
+    for (int t = 0; t < actor_threads; ++t) {
+      const auto u = static_cast<std::size_t>(t);
+      h.threads.push_back({"actor-" + std::to_string(t), busy_share(actor_busy[u] - meter.actor_busy[u], interval)});
+    }
+    h.parameter_version = m.channel->version();
+    h.max_parameter_lag = meter.max_lag;
+    h.mean_parameter_lag =
+        meter.lag_count > 0 ? static_cast<double>(meter.lag_sum) / static_cast<double>(meter.lag_count) : 0.0;
+    meter = {.last = now, .actor_busy = actor_busy, .learner_busy_ns = learner_busy_ns, .inference_blocked = blocked};
+    m.hooks.on_health(h);
+  };
+
   // Consumes the learner's reports up to update `target` (blocking: the caller knows they are
   // coming), logging at the configured interval.
   auto drain_stats = [&](std::int64_t target) {
-    LearnerStats s;
-    while (m.update < target && stats_ring.pop(s)) {
-      m.last_stats = std::move(s);
+    UpdateOutcome outcome;
+    while (m.update < target && stats_ring.pop(outcome)) {
+      m.last_stats = std::move(outcome.stats);
+      meter.max_lag = std::max(meter.max_lag, outcome.policy_lag);
+      meter.lag_sum += outcome.policy_lag;
+      ++meter.lag_count;
       ++m.update;
       m.frames += per_update;
       if (m.last_stats.report.kind == kfac::UpdateReport::Kind::kSkipped) {
@@ -388,6 +507,7 @@ TrainProgress Trainer::run() {
                       .learning_rate = m.last_stats.report.learning_rate};
       log.write(row);
       if (m.hooks.on_progress) m.hooks.on_progress(row);
+      if (m.hooks.on_health) report_health();
       const double fraction =
           static_cast<double>(m.update) / static_cast<double>(std::max<std::int64_t>(1, total_updates));
       const double eta =
@@ -418,7 +538,7 @@ TrainProgress Trainer::run() {
 
   while (pushed < total_updates && !stop_requested_.load(std::memory_order_relaxed)) {
     // Policy version for rollout `pushed`: exactly `pushed` (synchronous) or at least pushed-1.
-    const auto wait_from = Clock::now();
+    auto wait_from = Clock::now();
     const std::int64_t need = pipelined ? std::max<std::int64_t>(0, pushed - 1) : pushed;
     m.fetch_params(static_cast<std::uint64_t>(need));
     if (pipelined) m.fetch_newest();
@@ -431,7 +551,9 @@ TrainProgress Trainer::run() {
         pushed > 0 && (pushed % config_.checkpoint_interval_updates == 0 ||
                        (config_.eval_interval_updates > 0 && pushed % config_.eval_interval_updates == 0));
     if (pipelined && boundary) {  // checkpoints and evaluations need the pipeline drained
+      wait_from = Clock::now();
       m.fetch_params(static_cast<std::uint64_t>(pushed));
+      waiting += seconds_since(wait_from);
       drain_stats(pushed);
     }
     const bool at_checkpoint =
@@ -442,27 +564,34 @@ TrainProgress Trainer::run() {
       run_evaluation();
     }
 
-    const auto act_from = Clock::now();
     Rollout& r = m.rollouts[static_cast<std::size_t>(idx)];
     r.index = pushed;
     r.policy_version = m.inference_version;
     m.collect_rollout(r, step_actions);
-    acting += seconds_since(act_from);
     (void)full.push(idx);
     ++pushed;
   }
   full.close();
+  const auto join_from = Clock::now();
   learner_thread.join();
+  waiting += seconds_since(join_from);
   drain_stats(pushed);
   if (tty) std::printf("\n");
   if (config_.eval_interval_updates > 0) run_evaluation();
   save_checkpoint();
 
   breakdown_.wall = seconds_since(start);
-  breakdown_.acting = acting;
+  breakdown_.acting = m.acting_seconds;
+  breakdown_.inference = m.inference_seconds;
   breakdown_.waiting = waiting;
-  breakdown_.learner = learner_busy;
+  breakdown_.learner = static_cast<double>(learner_clock.busy_ns()) * 1e-9;
   breakdown_.learner_idle = learner_idle;
+  breakdown_.actor_busy = m.pool->busy_seconds();
+  breakdown_.emulation = 0;
+  for (std::size_t t = 0; t < breakdown_.actor_busy.size(); ++t) {
+    breakdown_.actor_busy[t] -= actor_busy_at_start[t];
+    breakdown_.emulation += breakdown_.actor_busy[t];
+  }
   const Summary sum = summarize({m.recent_returns.begin(), m.recent_returns.end()});
   return {m.update, m.frames,   m.episodes,
           sum.mean, sum.median, static_cast<double>(m.frames - start_frames) / std::max(1e-9, breakdown_.wall)};

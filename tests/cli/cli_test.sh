@@ -31,8 +31,67 @@ expect_rc 0 "expert replay verifies" "$xacktr" expert replay "$work/e.xexp"
 expect_rc 0 "train" "$xacktr" train --env maze:my-way-home-very-sparse --expert "$work/e.xexp" --envs 2 \
   --frames 320 --out "$work/run" --no-dds --expert-advantage simple
 expect_rc 0 "eval" "$xacktr" eval "$work/run" --episodes 1
+# The video holds one frame per agent step of episode 0: the AVI headers say so (avih
+# dwTotalFrames, strh dwLength) and the file holds that many JPEG images (start-of-image markers;
+# 0xFFD8 cannot occur inside JPEG entropy-coded data).
+expect_rc 0 "eval video" "$xacktr" eval "$work/run" --episodes 1 --video "$work/eval.avi"
+steps=$(sed -n 's/^episode 0: return .*, \([0-9]*\) steps$/\1/p' "$work/out.txt")
+avi_u32() {  # avi_u32 FILE TAG OFFSET: the u32 at OFFSET bytes after the first TAG
+  local at
+  at=$(LC_ALL=C grep -obUa "$2" "$1" | head -1 | cut -d: -f1)
+  [ -n "$at" ] && od -An -tu4 -j $((at + $3)) -N4 "$1" | tr -d ' '
+}
+if [ -z "$steps" ] || [ ! -s "$work/eval.avi" ] || [ "$(head -c 4 "$work/eval.avi")" != RIFF ]; then
+  echo "FAIL: eval video: no AVI or no episode length"; failures=$((failures + 1))
+else
+  total=$(avi_u32 "$work/eval.avi" avih 24)
+  length=$(avi_u32 "$work/eval.avi" strh 40)
+  images=$(LC_ALL=C grep -obUaP '\xff\xd8\xff' "$work/eval.avi" | wc -l)
+  if [ "$total" = "$steps" ] && [ "$length" = "$steps" ] && [ "$images" -eq "$steps" ]; then
+    echo "ok: eval video has $steps frames"; passes=$((passes + 1))
+  else
+    echo "FAIL: eval video: episode of $steps steps, AVI says $total / $length frames, $images JPEG images"
+    failures=$((failures + 1))
+  fi
+fi
 expect_rc 0 "plot" "$xacktr" plot "$work/run" --out "$work/curve.png"
 [ -s "$work/curve.png" ] || { echo "FAIL: no plot"; failures=$((failures + 1)); }
+# Metrics over DDS on the loopback interface: train publishes RuntimeHealth with every logged
+# update, `metrics record` writes it to CSV and `metrics watch` shows it.
+loopback="file://$(cd "$(dirname "$0")/../.." && pwd)/metrics/config/cyclonedds-loopback.xml"
+domain=$((1 + $$ % 100))
+health_run="health-$$"
+printf '{"log_interval_updates": 1, "actor_threads": 2}\n' >"$work/log_every_update.json"
+CYCLONEDDS_URI=$loopback "$xacktr" metrics record --domain "$domain" --run "$health_run" --seconds 500 \
+  --out "$work/metrics.csv" >"$work/record.txt" 2>&1 &
+record_pid=$!
+CYCLONEDDS_URI=$loopback "$xacktr" metrics watch --plain --domain "$domain" --run "$health_run" --seconds 500 \
+  >"$work/watch.txt" 2>&1 &
+watch_pid=$!
+# --dds-wait: training starts once both subscribers are matched, so no best-effort sample is lost.
+expect_rc 0 "train publishes metrics" env CYCLONEDDS_URI="$loopback" "$xacktr" train \
+  --config "$work/log_every_update.json" --env maze:my-way-home-very-sparse --envs 2 --frames 480 \
+  --out "$work/$health_run" --dds-domain "$domain" --dds-wait 60 --expert "$work/e.xexp" --expert-advantage simple
+sleep 1  # the last samples cross the loopback interface
+kill -TERM "$record_pid" "$watch_pid"
+wait "$record_pid"; record_rc=$?
+wait "$watch_pid"; watch_rc=$?
+# Columns (docs/metrics.md): 1 topic, 4 update, 22 threads, 23 parameter_version, 24 max lag.
+# Synchronous mode: lag 0 and the learner's version equals the update just logged.
+health_rows=$(awk -F, '$1 == "RuntimeHealth" { n++ } END { print n + 0 }' "$work/metrics.csv" 2>/dev/null)
+good_rows=$(awk -F, '$1 == "RuntimeHealth" && $22 ~ /^inference=[0-9.e-]+;learner=[0-9.e-]+;actor-0=[0-9.e-]+;actor-1=[0-9.e-]+$/ &&
+  $24 == "0" && $23 == $4 && $4 >= 1 && $4 <= 3 { n++ } END { print n + 0 }' "$work/metrics.csv" 2>/dev/null)
+if [ "$record_rc" -eq 130 ] && [ "${health_rows:-0}" -ge 1 ] && [ "$good_rows" = "$health_rows" ]; then
+  echo "ok: metrics record wrote $health_rows RuntimeHealth rows"; passes=$((passes + 1))
+else
+  echo "FAIL: metrics record: exit $record_rc, $good_rows of $health_rows RuntimeHealth rows as expected"
+  cat "$work/record.txt" "$work/metrics.csv"; failures=$((failures + 1))
+fi
+if [ "$watch_rc" -eq 130 ] && grep -q "$health_run.*update 3 params v3 lag max 0 .*busy: inference" "$work/watch.txt"; then
+  echo "ok: metrics watch shows the health"; passes=$((passes + 1))
+else
+  echo "FAIL: metrics watch: exit $watch_rc"; tail -20 "$work/watch.txt"; failures=$((failures + 1))
+fi
 head -c 100 "$work/run/checkpoint.xckpt" >"$work/run/truncated" && mv "$work/run/truncated" "$work/run/checkpoint.xckpt"
 expect_rc 3 "truncated checkpoint" "$xacktr" eval "$work/run" --episodes 1
 echo "$passes passed, $failures failed"

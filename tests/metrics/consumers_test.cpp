@@ -89,6 +89,7 @@ TEST_F(ConsumersTest, WatchStateShowsLatestPerRunAndRecentEpisodes) {
   EXPECT_NE(plain.find(std::to_string(p.frames)), std::string::npos) << plain;  // latest sample
   EXPECT_NE(plain.find("rollouts 10/64"), std::string::npos) << plain;          // health of run-y
   EXPECT_NE(plain.find("actor-1 33%"), std::string::npos) << plain;
+  EXPECT_NE(plain.find("update 2 params v102 lag max 3 mean 1.14"), std::string::npos) << plain;
   // Only the 2 most recent episode ends (env ids 13 and 10), newest first.
   const auto e13 = plain.find("    13 ");
   const auto e10 = plain.find("    10 ");

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
@@ -183,6 +184,59 @@ TEST_F(ExporterTest, InProcessRoundTripWithRunFilter) {
   want.metrics_published = progress.size() + episodes.size();  // written before the health sample
   want.metrics_dropped = 0;
   EXPECT_EQ(got_health[0], want);
+}
+
+// A health sample as `xacktr train` makes it for a large run (inference and learner first, then
+// one entry per actor thread), beyond the IDL bounds: it arrives with the lists cut to 16 rings and
+// 64 threads, names cut to 31 bytes, and every kept value bit-exact.
+TEST_F(ExporterTest, HealthBeyondTheIdlBoundsArrivesCut) {
+  const std::string run = testing::test_run_id("health-bounds");
+  SubscriberOptions so;
+  so.domain_id = testing::test_domain_id();
+  so.run_filter = run;
+  Subscriber subscriber(so);
+  ExporterOptions o;
+  o.run_id = run;
+  o.domain_id = so.domain_id;
+  Exporter exporter(o);
+  ASSERT_TRUE(exporter.available());
+  ASSERT_TRUE(exporter.wait_for_readers(std::chrono::seconds(5)));
+  ASSERT_TRUE(subscriber.wait_for_writers(std::chrono::seconds(5)));
+
+  HealthSample sent;
+  sent.update = 1234567;
+  for (std::uint32_t i = 0; i < kMaxRings + 4; ++i) {
+    sent.rings.push_back({"ring-" + std::to_string(i) + std::string(40, 'r'), i, 2 * i + 1});
+  }
+  sent.threads.push_back({"inference", 0.375F});
+  sent.threads.push_back({"learner", 1.0F / 3.0F});
+  for (int t = 0; t < 70; ++t) sent.threads.push_back({"actor-" + std::to_string(t), static_cast<float>(t) / 70.0F});
+  sent.threads[5].name = std::string(kMaxNameBytes + 9, 'n');
+  sent.parameter_version = (1ULL << 40U) + 3;
+  sent.max_parameter_lag = 1;
+  sent.mean_parameter_lag = 2.0 / 3.0;
+  ASSERT_TRUE(exporter.publish(sent));
+  exporter.stop();
+
+  std::vector<ReceivedSample> got;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (got.empty() && std::chrono::steady_clock::now() < deadline) {
+    subscriber.wait_take(std::chrono::milliseconds(200), got);
+  }
+  ASSERT_EQ(got.size(), 1U);
+  ASSERT_EQ(got[0].topic(), Topic::kHealth);
+  HealthSample want = sent;
+  want.rings.resize(kMaxRings);
+  for (auto& r : want.rings) r.name.resize(std::min(r.name.size(), kMaxNameBytes));
+  want.threads.resize(kMaxThreads);
+  want.threads[5].name.resize(kMaxNameBytes);
+  want.metrics_published = 0;  // nothing written before it
+  want.metrics_dropped = 0;
+  const auto& h = std::get<HealthSample>(got[0].data);
+  EXPECT_EQ(h, want);
+  EXPECT_EQ(h.threads[0].name, "inference");
+  EXPECT_EQ(h.threads[1].name, "learner");
+  EXPECT_EQ(h.threads.back().name, "actor-61");
 }
 
 // EpisodeEnd is transient-local with a late-joiner history of episode_history samples per run: a

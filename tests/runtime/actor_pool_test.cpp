@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "fake_env.h"
+#include "xacktr/core/error.h"
 #include "xacktr/core/hash.h"
 #include "xacktr/core/rng.h"
 #include "xacktr/emu/preprocess.h"
@@ -86,6 +89,46 @@ TEST(ActorPool, ObservationsAreTheEnvFramesInPlace) {
     EXPECT_EQ(std::memcmp(f.data, pool.observations().data() + pool.observation_bytes() * i, f.spec.bytes()), 0);
   }
   EXPECT_EQ(pool.busy_fractions().size(), 2U);
+}
+
+// step(actions, target): the actor threads write the new observations into the caller's buffer,
+// which then is observations(); everything else is as with the pool's own buffer.
+TEST(ActorPool, StepIntoATargetWritesTheSameObservationsThere) {
+  ActorPool own(make_envs(5), {.threads = 0, .seed = 8});
+  ActorPool into(make_envs(5), {.threads = 2, .seed = 8});
+  const std::size_t batch = into.observation_bytes() * 5;
+  std::vector<std::uint8_t> slots(3 * batch, 0xCD);
+  Rng rng(4);
+  std::vector<int> actions(5);
+  for (int s = 0; s < 12; ++s) {
+    for (auto& a : actions) a = static_cast<int>(rng.uniform_below(4));
+    const std::span<std::uint8_t> slot(slots.data() + static_cast<std::size_t>(s % 3) * batch, batch);
+    const auto before = std::vector<std::uint8_t>(into.observations().begin(), into.observations().end());
+    own.step(actions);
+    if (s % 4 == 3) {
+      into.step(actions);  // back to the pool's own buffer now and then
+    } else {
+      into.step(actions, slot);
+      EXPECT_EQ(into.observations().data(), slot.data());
+      // The previous batch (another slot or the pool's own buffer) is left as it was.
+      if (s % 4 != 0) {
+        EXPECT_TRUE(std::equal(before.begin(), before.end(),
+                               slots.begin() + static_cast<std::ptrdiff_t>(((s + 2) % 3) * batch)));
+      }
+    }
+    ASSERT_TRUE(std::equal(own.observations().begin(), own.observations().end(), into.observations().begin(),
+                           into.observations().end()))
+        << s;
+    ASSERT_TRUE(std::equal(own.rewards().begin(), own.rewards().end(), into.rewards().begin()));
+    ASSERT_TRUE(std::equal(own.dones().begin(), own.dones().end(), into.dones().begin()));
+  }
+  std::vector<std::uint8_t> wrong(batch - 1);
+  EXPECT_THROW(into.step(actions, wrong), Error);
+  ASSERT_EQ(into.busy_seconds().size(), 2U);
+  EXPECT_GT(into.busy_seconds()[0] + into.busy_seconds()[1], 0.0);
+  EXPECT_EQ(into.threads(), 2);
+  EXPECT_EQ(own.threads(), 0);
+  EXPECT_EQ(own.busy_seconds().size(), 1U);
 }
 
 TEST(ActorPool, RejectsBadActionsAndEmptyPools) {

@@ -67,6 +67,42 @@ std::vector<float> train(TrainConfig c, bool with_expert, bool resume = false, i
   return {p.begin(), p.end()};
 }
 
+void expect_sane_health(const std::vector<HealthReport>& reports, int actor_threads, std::uint32_t max_lag) {
+  ASSERT_FALSE(reports.empty());
+  std::int64_t previous = 0;
+  for (const auto& h : reports) {
+    SCOPED_TRACE("update " + std::to_string(h.update));
+    EXPECT_GT(h.update, previous);
+    previous = h.update;
+    EXPECT_GT(h.interval_seconds, 0.0);
+    // The learner has published at least the logged update, and at most one more (the rollout
+    // acted while this was drained).
+    EXPECT_GE(h.parameter_version, static_cast<std::uint64_t>(h.update));
+    EXPECT_LE(h.parameter_version, static_cast<std::uint64_t>(h.update) + 1);
+    EXPECT_LE(h.max_parameter_lag, max_lag);
+    EXPECT_GE(h.mean_parameter_lag, 0.0);
+    EXPECT_LE(h.mean_parameter_lag, static_cast<double>(h.max_parameter_lag));
+    ASSERT_EQ(h.threads.size(), static_cast<std::size_t>(actor_threads) + 2);
+    EXPECT_EQ(h.threads[0].name, "inference");
+    EXPECT_EQ(h.threads[1].name, "learner");
+    for (int t = 0; t < actor_threads; ++t) {
+      EXPECT_EQ(h.threads[static_cast<std::size_t>(t) + 2].name, "actor-" + std::to_string(t));
+    }
+    for (const auto& t : h.threads) {
+      EXPECT_GE(t.busy_fraction, 0.0) << t.name;
+      EXPECT_LE(t.busy_fraction, 1.0) << t.name;
+    }
+    ASSERT_EQ(h.rings.size(), 3U);
+    EXPECT_EQ(h.rings[0].name, "rollouts");
+    EXPECT_EQ(h.rings[1].name, "free-rollouts");
+    EXPECT_EQ(h.rings[2].name, "learner-stats");
+    for (const auto& r : h.rings) {
+      EXPECT_GT(r.capacity, 0U) << r.name;
+      EXPECT_LE(r.depth, r.capacity) << r.name;
+    }
+  }
+}
+
 TEST(Trainer, SynchronousRunIsIdenticalForEveryActorThreadCount) {
   auto c0 = small_config("threads0", kUpdates);
   c0.actor_threads = 0;
@@ -125,12 +161,17 @@ TEST(Trainer, PipelinedModeTrainsWithPolicyLagAtMostOne) {
   auto c = small_config("pipelined", kUpdates + 2);
   c.mode = TrainMode::kPipelined;
   c.actor_threads = 2;
-  Trainer trainer(c, fake_hooks(true));
+  auto hooks = fake_hooks(true);
+  std::vector<HealthReport> reports;
+  hooks.on_health = [&](const HealthReport& h) { reports.push_back(h); };
+  Trainer trainer(c, std::move(hooks));
   const TrainProgress p = trainer.run();
   EXPECT_EQ(p.update, kUpdates + 2);
   EXPECT_EQ(p.frames, (kUpdates + 2) * c.frames_per_update());
   const auto rows = read_progress_csv(c.out_dir / "progress.csv");
   EXPECT_EQ(rows.size(), static_cast<std::size_t>(kUpdates + 2));
+  EXPECT_EQ(reports.size(), static_cast<std::size_t>(kUpdates + 2));
+  expect_sane_health(reports, 2, 1);
   EXPECT_TRUE(std::filesystem::exists(c.out_dir / "checkpoint.xckpt"));
   std::filesystem::remove_all(c.out_dir);
 }
@@ -149,6 +190,51 @@ TEST(Trainer, StopEndsTheRunCleanlyWithACheckpoint) {
   EXPECT_GE(p.update, 2);
   EXPECT_LT(p.update, 10);
   EXPECT_TRUE(std::filesystem::exists(c.out_dir / "checkpoint.xckpt"));
+  std::filesystem::remove_all(c.out_dir);
+}
+
+TEST(Trainer, SynchronousHealthHasNoParameterLagAndAlternatingThreads) {
+  auto c = small_config("health-sync", kUpdates);
+  c.actor_threads = 2;
+  auto hooks = fake_hooks(true);
+  std::vector<HealthReport> reports;
+  std::vector<ProgressRow> rows;
+  hooks.on_progress = [&](const ProgressRow& r) { rows.push_back(r); };
+  hooks.on_health = [&](const HealthReport& h) { reports.push_back(h); };
+  Trainer trainer(c, std::move(hooks));
+  (void)trainer.run();
+  ASSERT_EQ(reports.size(), rows.size());  // one per logged update (log interval 1)
+  ASSERT_EQ(reports.size(), static_cast<std::size_t>(kUpdates));
+  expect_sane_health(reports, 2, 0);
+  double learner_busy = 0;
+  double actor_busy = 0;
+  for (const auto& h : reports) {
+    EXPECT_EQ(h.max_parameter_lag, 0U);
+    EXPECT_EQ(h.mean_parameter_lag, 0.0);
+    EXPECT_EQ(h.parameter_version, static_cast<std::uint64_t>(h.update));  // nothing in flight
+    // Synchronous: the learner works only while the inference thread waits for its parameters,
+    // so their busy shares of the same interval cannot add up to more than the whole.
+    const double inference = h.threads[0].busy_fraction;
+    const double learner = h.threads[1].busy_fraction;
+    EXPECT_LE(inference + learner, 1.02);
+    learner_busy += learner;
+    actor_busy += h.threads[2].busy_fraction + h.threads[3].busy_fraction;
+  }
+  EXPECT_GT(learner_busy, 0.0);
+  EXPECT_GT(actor_busy, 0.0);
+
+  // The time breakdown: every part measured, the inference thread's parts within its wall time.
+  const TimeBreakdown t = trainer.time_breakdown();
+  EXPECT_GT(t.inference, 0.0);
+  EXPECT_GT(t.acting, 0.0);
+  EXPECT_GT(t.learner, 0.0);
+  EXPECT_GT(t.emulation, 0.0);
+  ASSERT_EQ(t.actor_busy.size(), 2U);
+  EXPECT_DOUBLE_EQ(t.emulation, t.actor_busy[0] + t.actor_busy[1]);
+  EXPECT_LE(t.acting + t.inference + t.waiting, t.wall);
+  EXPECT_LE(t.learner + t.learner_idle, t.wall);
+  // Each actor thread steps only while the inference thread waits in ActorPool::step.
+  for (double busy : t.actor_busy) EXPECT_LE(busy, t.acting);
   std::filesystem::remove_all(c.out_dir);
 }
 

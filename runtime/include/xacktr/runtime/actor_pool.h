@@ -1,19 +1,25 @@
 // N environments stepped in lock-step by M actor threads, each owning a contiguous slice. The
 // observations of all envs land in one batch-major buffer that the inference side reads in
-// place (no copy): obs(i) is env i's current preprocessed observation.
+// place (no copy): obs(i) is env i's current preprocessed observation. By default that buffer is
+// the pool's own; step(actions, target) makes the actor threads write the new observations
+// straight into a caller's buffer instead (e.g. slot t+1 of a rollout), so nothing is copied.
 //
 // Usage (one driving thread):
 //   ActorPool pool(std::move(envs), {.threads = 2, .seed = 7});   // resets every env
 //   policy_forward(pool.observations());                          // read in place
 //   pool.step(actions);                                           // all envs, in parallel
+//   pool.step(actions, rollout_slot);                             // ... writing into rollout_slot
 //   pool.rewards(), pool.dones(), pool.take_finished_episodes()
 //
 // Determinism: env i's k-th episode is reset with seed derived only from (seed, i, k), so the
 // results are identical whatever the number of threads.
-// Threading: all member functions are for the one driving thread; the actor threads are
+// Threading: all member functions are for the one driving thread, except busy_seconds() and
+// busy_fractions() (any thread: relaxed loads of per-thread counters); the actor threads are
 // internal. step() returns only when every env has stepped (a barrier on two atomics: the
 // generation counter, release on publish / acquire in the actors, and the pending counter,
-// acq_rel in the actors / acquire in the driver).
+// acq_rel in the actors / acquire in the driver). The actions and the observation target are
+// written before the generation's release, so the actors see them; the actors' writes into the
+// target are visible to the driver after the barrier.
 #pragma once
 
 #include <atomic>
@@ -55,12 +61,20 @@ class ActorPool {
   [[nodiscard]] std::size_t observation_bytes() const noexcept { return obs_bytes_; }
   [[nodiscard]] const emu::EnvSpec& spec() const noexcept { return envs_.front()->spec(); }
 
-  // size() * observation_bytes() bytes, env-major; valid until the next step().
-  [[nodiscard]] std::span<const std::uint8_t> observations() const noexcept { return obs_; }
+  // size() * observation_bytes() bytes, env-major: the pool's own buffer, or the target of the
+  // last step(actions, target). Valid until the next step() (and, for a target, while the caller
+  // keeps that buffer alive and unchanged).
+  [[nodiscard]] std::span<const std::uint8_t> observations() const noexcept { return current_; }
 
   // Steps env i with actions[i]; an env whose episode ended is reset at once, so observations()
-  // then holds the first observation of its next episode and dones()[i] is 1.
+  // then holds the first observation of its next episode and dones()[i] is 1. The new
+  // observations go into the pool's own buffer.
   void step(std::span<const int> actions);
+  // The same, but the actor threads write the new observations straight into `target` (exactly
+  // size() * observation_bytes() bytes, else Error(kInvalidArgument)), which then is
+  // observations(). The bytes come from the envs' own frames, so the previous observations()
+  // stay intact unless `target` is that same buffer.
+  void step(std::span<const int> actions, std::span<std::uint8_t> target);
 
   [[nodiscard]] std::span<const float> rewards() const noexcept { return rewards_; }
   [[nodiscard]] std::span<const std::uint8_t> dones() const noexcept { return dones_; }
@@ -69,6 +83,11 @@ class ActorPool {
 
   // Fraction of wall time each actor thread spent stepping envs since construction (health).
   [[nodiscard]] std::vector<double> busy_fractions() const;
+  // Seconds each actor thread spent stepping its envs (emulation + preprocessing + resets) since
+  // construction; with threads = 0, one entry: the driving thread's time inside step().
+  [[nodiscard]] std::vector<double> busy_seconds() const;
+  // Actor threads (0 when the driving thread steps the envs itself).
+  [[nodiscard]] int threads() const noexcept { return static_cast<int>(threads_.size()); }
 
   // Direct access for checkpoints and tests (driving thread, between steps).
   [[nodiscard]] emu::Env& env(int i) { return *envs_.at(static_cast<std::size_t>(i)); }
@@ -83,15 +102,17 @@ class ActorPool {
   void set_counters(const std::vector<EnvCounters>& counters);
 
  private:
-  void reset_env(int i);
-  void copy_observation(int i);
-  void step_slice(int thread, std::span<const int> actions);
+  void reset_env(int i, std::uint8_t* target);
+  void copy_observation(int i, std::uint8_t* target);
+  void step_slice(int thread, std::span<const int> actions, std::uint8_t* target);
+  void step_into(std::span<const int> actions, std::uint8_t* target);
   void actor_main(int thread);
 
   std::vector<std::unique_ptr<emu::Env>> envs_;
   ActorPoolOptions options_;
   std::size_t obs_bytes_ = 0;
-  std::vector<std::uint8_t> obs_;
+  std::vector<std::uint8_t> obs_;          // the pool's own observation buffer
+  std::span<const std::uint8_t> current_;  // observations(): obs_ or the last step's target
   std::vector<float> rewards_;
   std::vector<std::uint8_t> dones_;
   std::vector<std::uint8_t> truncated_;
@@ -101,7 +122,8 @@ class ActorPool {
 
   std::vector<int> slice_begin_;  // thread t owns [slice_begin_[t], slice_begin_[t+1])
   std::vector<std::thread> threads_;
-  std::span<const int> pending_actions_;  // written before generation_ release
+  std::span<const int> pending_actions_;    // written before generation_ release
+  std::uint8_t* pending_target_ = nullptr;  // likewise
   std::atomic<std::uint32_t> generation_{0};
   std::atomic<int> pending_{0};
   std::atomic<bool> stop_{false};

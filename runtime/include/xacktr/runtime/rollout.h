@@ -1,7 +1,9 @@
 // One synchronous rollout: T steps of N envs, time-major (step t, env i at index t * N + i), as
 // the learner consumes it. obs[t] is the observation the action at t was chosen from.
-// Threading: filled by the inference thread, then handed (through a ring) to the learner thread,
-// which owns it until it hands it back; never shared concurrently.
+// Threading: filled by the inference thread (observation slots 1..T-1 by the actor threads, inside
+// the inference thread's ActorPool::step calls, ordered by that call's barrier), then handed
+// (through a ring) to the learner thread, which owns it until it hands it back; never shared
+// concurrently.
 #pragma once
 
 #include <cstdint>

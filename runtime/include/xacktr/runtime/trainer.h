@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "xacktr/nn/architecture.h"
@@ -39,14 +40,48 @@ struct TrainProgress {
   double frames_per_second = 0;
 };
 
-// Where the time went (seconds of wall time on each thread), for the benchmark and health.
+// Where the time went (seconds of wall time on each thread), for `xacktr train`'s summary and the
+// benchmark. The inference thread's parts (acting, inference, waiting) do not overlap; the rest of
+// its wall time is bookkeeping (rollout writes, logging, checkpoints, evaluations).
 struct TimeBreakdown {
-  double acting = 0;        // inference thread: stepping envs (waiting for the actor threads)
-  double inference = 0;     // inference thread: policy forward + sampling
-  double waiting = 0;       // inference thread: waiting for parameters or a free rollout buffer
-  double learner = 0;       // learner thread: updates
-  double learner_idle = 0;  // learner thread: waiting for rollouts
+  double acting = 0;               // inference thread: inside ActorPool::step (waiting for the actor threads; with
+                                   // 0 actor threads, stepping the envs itself)
+  double inference = 0;            // inference thread: policy forward + action sampling, and the bootstrap values
+  double waiting = 0;              // inference thread: waiting for parameters or a free rollout buffer
+  double learner = 0;              // learner thread: updates
+  double learner_idle = 0;         // learner thread: waiting for rollouts
+  double emulation = 0;            // actor threads: stepping the envs (emulation + preprocessing + resets), summed
+  std::vector<double> actor_busy;  // the same per actor thread (0 actor threads: one entry, the inference
+                                   // thread's stepping, which is then also part of `acting`)
   double wall = 0;
+};
+
+// One runtime-health report, made on the inference thread at every logged update (the cadence of
+// the progress rows). Busy fractions and lags cover the interval since the previous report.
+struct RingHealth {
+  std::string name;
+  std::uint32_t depth = 0;  // items queued when sampled
+  std::uint32_t capacity = 0;
+};
+struct ThreadHealth {
+  std::string name;
+  double busy_fraction = 0;  // share of the interval spent working, 0..1
+};
+struct HealthReport {
+  std::int64_t update = 0;      // the update just logged
+  double interval_seconds = 0;  // wall time since the previous report (or the start of run())
+  // "rollouts" (full rollouts queued for the learner), "free-rollouts" (buffers back from the
+  // learner), "learner-stats" (update reports not yet logged).
+  std::vector<RingHealth> rings;
+  // "inference" (not blocked on the actor threads, the parameters or a rollout buffer), "learner"
+  // (updating), then "actor-0".."actor-{M-1}" (stepping envs).
+  std::vector<ThreadHealth> threads;
+  std::uint64_t parameter_version = 0;  // newest version the learner has published
+  // Over the updates of the interval: (version of the learner's parameters when it took rollout k,
+  // which is k) - (version rollout k was acted with, Rollout::policy_version). 0 in synchronous
+  // mode, at most 1 in pipelined mode.
+  std::uint32_t max_parameter_lag = 0;
+  double mean_parameter_lag = 0;
 };
 
 struct TrainerHooks {
@@ -56,6 +91,8 @@ struct TrainerHooks {
   std::unique_ptr<ExpertSource> expert_source;
   // Called on the inference thread after every logged update.
   std::function<void(const ProgressRow&)> on_progress;
+  // Called on the inference thread after on_progress, with the health of the same update.
+  std::function<void(const HealthReport&)> on_health;
   // Called on the inference thread for every finished training episode.
   std::function<void(const struct EpisodeRecord&)> on_episode;
 };
