@@ -495,8 +495,8 @@ int run(int argc, char** argv) {
                 med * skip / kPaperFramesPerSecond, med / kPaperAgentStepsPerSecond);
   }
   std::printf("\n  time breakdown of the median run, seconds (%% of wall):\n");
-  std::printf("  %-20s %7s | %-36s %16s %16s | %16s %16s\n", "configuration", "wall",
-              "inference thread: acting (emulation)", "inference", "waiting", "learner busy", "learner idle");
+  std::printf("  %-20s %7s | %-42s %16s %16s | %16s %16s\n", "configuration", "wall", "acting | actors busy | core env",
+              "inference", "waiting", "learner busy", "learner idle");
   for (const Case& c : cases) {
     std::vector<const RunResult*> order;
     for (const RunResult& rr : c.runs) order.push_back(&rr);
@@ -505,15 +505,18 @@ int run(int argc, char** argv) {
     const RunResult& m = *order[order.size() / 2];
     const double w = std::max(1e-9, m.t.wall);
     auto pct = [w](double s) { return 100.0 * s / w; };
-    char acting[64];
-    std::snprintf(acting, sizeof acting, "%6.1f (%3.0f%%) (emul %5.1f)", m.t.acting, pct(m.t.acting), m.emulation);
-    std::printf("  %-20s %7.1f | %-36s %8.1f (%3.0f%%) %8.1f (%3.0f%%) | %8.1f (%3.0f%%) %8.1f (%3.0f%%)\n",
+    char acting[80];
+    std::snprintf(acting, sizeof acting, "%6.1f (%3.0f%%) actors %5.1f core %5.1f", m.t.acting, pct(m.t.acting),
+                  m.t.emulation, m.emulation);
+    std::printf("  %-20s %7.1f | %-42s %8.1f (%3.0f%%) %8.1f (%3.0f%%) | %8.1f (%3.0f%%) %8.1f (%3.0f%%)\n",
                 c.name.c_str(), m.t.wall, acting, m.t.inference, pct(m.t.inference), m.t.waiting, pct(m.t.waiting),
                 m.t.learner, pct(m.t.learner), m.t.learner_idle, pct(m.t.learner_idle));
   }
   std::printf(
-      "\n  acting = the inference thread waiting for the actor threads to step the envs (emulation + preprocessing\n"
-      "  + hand-over); emul = seconds inside the core envs' step/reset summed over the actor threads; inference =\n"
+      "\n  acting = the inference thread waiting for the actor threads to step the envs; actors busy = the actor\n"
+      "  threads stepping the envs (emulation + preprocessing + resets, summed; TimeBreakdown::emulation); core env =\n"
+      "  seconds inside the core envs' step/reset alone (emulation without preprocessing, this benchmark's shim); "
+      "inference =\n"
       "  policy forward + sampling (0 when the Trainer does not split it out); waiting = for parameters or a free\n"
       "  rollout buffer. Paper anchor: about 1,500 frames/s (quoted as about 1,070 agent steps/s) on i7 + GTX 1080.\n");
   return 0;
