@@ -30,13 +30,10 @@ metrics::StopConditions stop_conditions(const MetricsArgs& a) {
   return until;
 }
 
-// The exit code of watch/record (130 when stopped by SIGINT/SIGTERM). main() maps every CLI11
-// error to the usage code 2, so a non-zero code leaves here directly; watch/record have released
-// DDS and flushed and closed their output by now.
+// The exit code of watch/record (130 when stopped by SIGINT/SIGTERM): main() returns a
+// CLI::RuntimeError's code as the process exit code.
 void exit_with(int rc) {
-  if (rc == 0) return;
-  std::fflush(stdout);
-  std::exit(rc);
+  if (rc != 0) throw CLI::RuntimeError(rc);
 }
 
 }  // namespace

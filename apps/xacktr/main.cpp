@@ -21,6 +21,9 @@ int main(int argc, char** argv) {
   xacktr::cli::add_metrics_command(app);
   try {
     app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    // A subcommand's own non-zero exit code (e.g. 130 when stopped by a signal), already reported.
+    return e.get_exit_code();
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : static_cast<int>(xacktr::ExitCode::kUsage);

@@ -136,7 +136,7 @@ void register_cart_envs() {
   register_env_family(EnvFamily{
       .prefix = "cart",
       .description = "XC-8 8-bit console cartridge: cart:<built-in name> or cart:<path.xcart>",
-      .examples = {"cart:hello"},
+      .examples = {"cart:hello", "cart:montezuma-like"},
       .factory = make_cart_env,
   });
 }

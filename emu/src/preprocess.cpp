@@ -141,11 +141,8 @@ std::function<void()> ActionRepeat::load_state(ByteReader& r) {
 EpisodicLife::EpisodicLife(std::unique_ptr<Env> inner) : EnvWrapper(std::move(inner), "episodic-life") {}
 
 void EpisodicLife::reset(std::uint64_t seed) {
-  if (game_over_) {
-    EnvWrapper::reset(seed);
-  } else if (EnvWrapper::step(0).terminal) {
-    EnvWrapper::reset(seed);
-  }
+  // After a lost life (not game over) the episode goes on with a no-op step, unless that step ends it.
+  if (game_over_ || EnvWrapper::step(0).terminal) EnvWrapper::reset(seed);
   game_over_ = false;
 }
 

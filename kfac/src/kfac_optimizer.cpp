@@ -161,7 +161,10 @@ int KfacOptimizer::accumulate_all_statistics(std::span<const ConstMatrixView> a_
 }
 
 bool KfacOptimizer::is_request_point(std::int64_t u) const {
-  const std::int64_t first = static_cast<std::int64_t>(config_.cold_iterations) - config_.refresh_lag_updates;
+  // The first preconditioner is computed inline at update `cold` from all statistics gathered so
+  // far ("initial refresh" in process_schedule); scheduled ones take over from cold + interval.
+  const std::int64_t first = static_cast<std::int64_t>(config_.cold_iterations) + config_.refresh_interval_updates -
+                             config_.refresh_lag_updates;
   return u >= first && (u - first) % config_.refresh_interval_updates == 0;
 }
 

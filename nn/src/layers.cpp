@@ -127,6 +127,8 @@ void relu_backward_inplace(const Scalar* y, Scalar* d, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) d[i] = y[i] > Scalar{0} ? d[i] : Scalar{0};
 }
 
+// S is a type name, so it cannot be parenthesised.
+// NOLINTBEGIN(bugprone-macro-parentheses)
 #define XACKTR_NN_INSTANTIATE(S)                                                           \
   template void im2col_planar_u8<S>(const ConvGeometry&, const std::uint8_t*, int, S, S*); \
   template void im2col_interleaved<S>(const ConvGeometry&, const S*, int, S*);             \
@@ -136,5 +138,6 @@ void relu_backward_inplace(const Scalar* y, Scalar* d, std::size_t n) {
 XACKTR_NN_INSTANTIATE(float)
 XACKTR_NN_INSTANTIATE(double)
 #undef XACKTR_NN_INSTANTIATE
+// NOLINTEND(bugprone-macro-parentheses)
 
 }  // namespace xacktr::nn

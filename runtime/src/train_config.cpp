@@ -24,7 +24,11 @@ template <typename Reader>
 void apply_object(const json& object, const std::string& where, Reader&& reader) {
   if (!object.is_object()) throw_invalid_argument(where + " must be a JSON object");
   for (const auto& [key, value] : object.items()) {
-    if (!reader(key, value)) throw_invalid_argument(where + ": unknown key '" + key + "'");
+    if (!reader(key, value)) {
+      std::string message = where;
+      message.append(": unknown key '").append(key).append("'");
+      throw_invalid_argument(message);
+    }
   }
 }
 

@@ -259,6 +259,7 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
   }
 
   std::vector<std::unique_ptr<emu::Env>> envs;
+  envs.reserve(static_cast<std::size_t>(config_.num_envs));
   for (int i = 0; i < config_.num_envs; ++i) envs.push_back(m.make_env(i));
   ActorPoolOptions pool_options{.threads = config_.actor_threads, .seed = config_.seed};
   if (m.resetter) {

@@ -206,8 +206,9 @@ TEST(KfacUpdate, LinearLearningRateDecay) {
   }
 }
 
-// Refreshes are requested at r = cold - lag + j interval and installed at r + lag, computed from
-// the factors as they were at the start of update r.
+// The first preconditioner is computed inline at update cold; later ones are requested at
+// r = cold + j interval - lag (j >= 1) and installed at r + lag, computed from the factors as they
+// were at update r.
 TEST(KfacSchedule, RefreshIsInstalledAtTheFixedUpdateFromTheSnapshotOfItsRequest) {
   const LayerShape s{LayerKind::kFullyConnected, 4, 3, 1, "fc"};
   KfacConfig c = config_with(INT_MAX);

@@ -209,7 +209,7 @@ TEST(KfacBackground, DestructionWithARefreshInFlight) {
   for (int k = 0; k < 5; ++k) {
     KfacOptimizer opt(kNet, net_config(true));
     Driver d;
-    for (int u = 0; u < 1 + k; ++u) (void)d.update(opt);  // request at 0 and 4
+    for (int u = 0; u < 5 + k; ++u) (void)d.update(opt);  // requests at 4 and 8
   }
 }
 

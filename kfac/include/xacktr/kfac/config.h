@@ -67,6 +67,8 @@ struct KfacConfig {
   int refresh_interval_updates = 10;
   // A refresh requested at update k is used from update k + lag on (0 <= lag <= interval). With
   // lag 0 it is computed inline and used at once; with lag > 0 it may run in the background.
+  // The first preconditioner is computed inline at update cold_iterations (from the statistics
+  // of updates 0..cold_iterations); scheduled refreshes are installed at cold + j * interval.
   int refresh_lag_updates = 10;
   // Compute lagged refreshes on a background thread (results are bit-identical either way).
   bool background_refresh = true;

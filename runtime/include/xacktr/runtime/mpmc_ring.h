@@ -214,7 +214,8 @@ class MpmcRing {
  private:
   struct Cell {
     std::atomic<std::size_t> seq{0};
-    alignas(T) std::byte storage[sizeof(T)];
+    // Raw storage: an item is constructed in it by push and destroyed by pop (seq says which).
+    alignas(T) std::byte storage[sizeof(T)];  // NOLINT(cppcoreguidelines-pro-type-member-init)
   };
 
   static std::size_t free_seq(std::size_t pos) noexcept { return 2 * pos; }
