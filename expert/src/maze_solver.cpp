@@ -188,7 +188,8 @@ std::optional<std::vector<int>> MazeSolver::plan(emu::Env& env, std::uint64_t /*
       if (!(std::hypot(vx - pose.x, vy - pose.y) <= lookahead && line_clear(level, pose.x, pose.y, vx, vy))) {
         int n = node;
         tx = (n % f.width + 0.5) * kNodeUnits;
-        ty = (static_cast<double>(n / f.width) + 0.5) * kNodeUnits;  // node row, then its centre
+        const int row = n / f.width;
+        ty = (row + 0.5) * kNodeUnits;
         double travelled = 0;
         while (travelled < lookahead) {
           const int i = n % f.width;
@@ -212,7 +213,8 @@ std::optional<std::vector<int>> MazeSolver::plan(emu::Env& env, std::uint64_t /*
           travelled += f.distance[static_cast<std::size_t>(n)] - next_d;
           n = next;
           const double px = (n % f.width + 0.5) * kNodeUnits;
-          const double py = (static_cast<double>(n / f.width) + 0.5) * kNodeUnits;
+          const int row = n / f.width;
+          const double py = (row + 0.5) * kNodeUnits;
           if (!line_clear(level, pose.x, pose.y, px, py)) break;
           tx = px;
           ty = py;

@@ -212,10 +212,10 @@ class MpmcRing {
   }
 
  private:
-  struct Cell {
+  // storage is raw: an item is constructed in it by push and destroyed by pop (seq says which).
+  struct Cell {  // NOLINT(cppcoreguidelines-pro-type-member-init)
     std::atomic<std::size_t> seq{0};
-    // Raw storage: an item is constructed in it by push and destroyed by pop (seq says which).
-    alignas(T) std::byte storage[sizeof(T)];  // NOLINT(cppcoreguidelines-pro-type-member-init)
+    alignas(T) std::byte storage[sizeof(T)];
   };
 
   static std::size_t free_seq(std::size_t pos) noexcept { return 2 * pos; }
