@@ -32,6 +32,7 @@ struct TrainArgs {
   bool seed_set = false;
   bool resume = false;
   bool expert_resets = false;
+  bool clip_rewards = false;
   int eval_interval = -1;
   std::string plot;
   int dds_domain = 0;
@@ -59,6 +60,7 @@ void run_train(const TrainArgs& a) {
   if (a.mode == "pipelined") config.mode = runtime::TrainMode::kPipelined;
   if (a.mode == "synchronous") config.mode = runtime::TrainMode::kSynchronous;
   if (a.expert_resets) config.expert_state_resets = true;
+  if (a.clip_rewards) config.clip_rewards = true;
   if (a.eval_interval >= 0) config.eval_interval_updates = a.eval_interval;
   config.validate();
 
@@ -165,6 +167,7 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--expert-advantage", a->advantage, "reward | actor-critic | simple")
       ->check(CLI::IsMember({"reward", "actor-critic", "simple"}));
   cmd->add_flag("--expert-state-resets", a->expert_resets, "Start episodes in states the expert visited (paper 5.1)");
+  cmd->add_flag("--clip-rewards", a->clip_rewards, "Learn from sign(reward), as Baselines does on Atari (cartridges)");
   cmd->add_option("--eval-interval", a->eval_interval, "Evaluate every N updates (0 = only at the end if set)")
       ->check(CLI::Range(0, 100000000));
   cmd->add_option("--plot", a->plot, "Write the training curve PNG here at the end");

@@ -36,7 +36,11 @@ ExpertSampler::ExpertSampler(const ExpertDataset& dataset, const SamplerOptions&
       for (std::size_t p = 0; p < planes_per_observation_; ++p)
         plane_ids_.push_back(planes_.add(bytes.subspan(p * plane, plane)));
     });
-    const std::vector<float> g = discounted_returns(traj.rewards, traj.flags, options.gamma);
+    std::vector<float> rewards = traj.rewards;
+    if (options.clip_rewards) {
+      for (float& r : rewards) r = reward_sign(r);
+    }
+    const std::vector<float> g = discounted_returns(rewards, traj.flags, options.gamma);
     for (std::size_t s = 0; s < traj.steps(); ++s) {
       actions_.push_back(traj.actions[s]);
       returns_.push_back(g[s]);

@@ -86,6 +86,8 @@ TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) 
         c.rollout_steps = v.get<int>();
       else if (k == "gamma")
         c.gamma = v.get<float>();
+      else if (k == "clip_rewards")
+        c.clip_rewards = v.get<bool>();
       else if (k == "value_coef")
         c.value_coef = v.get<float>();
       else if (k == "entropy_coef")
@@ -206,6 +208,7 @@ std::string train_config_json(const TrainConfig& c) {
   j["num_envs"] = c.num_envs;
   j["rollout_steps"] = c.rollout_steps;
   j["gamma"] = c.gamma;
+  j["clip_rewards"] = c.clip_rewards;
   j["value_coef"] = c.value_coef;
   j["entropy_coef"] = c.entropy_coef;
   j["expert_coef"] = c.expert_coef;

@@ -213,7 +213,8 @@ struct Trainer::Impl {
       }
       acting_seconds += seconds_since(step_from);
       for (std::size_t i = 0; i < nn_; ++i) {
-        r.rewards[base + i] = pool->rewards()[i];
+        const float reward = pool->rewards()[i];
+        r.rewards[base + i] = config.clip_rewards ? expert::reward_sign(reward) : reward;
         r.dones[base + i] = pool->dones()[i];
       }
       for (const auto& e : pool->take_finished_episodes()) record_episode(e);
@@ -246,8 +247,9 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
   std::shared_ptr<const expert::ExpertSampler> sampler;
   if (!m.hooks.expert_source && !config_.expert_path.empty()) {
     const auto dataset = expert::read_dataset(config_.expert_path);
-    sampler = std::make_shared<expert::ExpertSampler>(dataset, expert::SamplerOptions{.gamma = config_.gamma},
-                                                      config_.expert_path);
+    sampler = std::make_shared<expert::ExpertSampler>(
+        dataset, expert::SamplerOptions{.gamma = config_.gamma, .clip_rewards = config_.clip_rewards},
+        config_.expert_path);
     if (sampler->observation_spec().bytes() != frame.bytes()) {
       throw_bad_input(config_.expert_path, "expert observations do not match this run's preprocessing");
     }

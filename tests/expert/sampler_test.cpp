@@ -26,6 +26,14 @@ TEST(ExpertReturns, HandValuesRestartAtEpisodeEnds) {
   EXPECT_THROW((void)discounted_returns(rewards, flags, 1.5), Error);
 }
 
+TEST(ExpertReturns, RewardSignClipsPointsToMinusOneZeroOne) {
+  EXPECT_EQ(reward_sign(250.0F), 1.0F);
+  EXPECT_EQ(reward_sign(0.5F), 1.0F);
+  EXPECT_EQ(reward_sign(0.0F), 0.0F);
+  EXPECT_EQ(reward_sign(-0.0F), 0.0F);
+  EXPECT_EQ(reward_sign(-3.0F), -1.0F);
+}
+
 TEST(ExpertSampler, ReturnsDoNotLeakAcrossTrajectories) {
   const ExpertDataset d = record_fake(fake_meta(), 3, {20, 7, 60});
   const ExpertSampler sampler(d, SamplerOptions{0.9}, "s", fake_maker());

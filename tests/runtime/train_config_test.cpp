@@ -53,6 +53,7 @@ TEST(TrainConfig, JsonRoundTripKeepsEveryField) {
   c.mode = TrainMode::kPipelined;
   c.kfac.kl_clip = 0.002F;
   c.preprocess.noop_max = 30;
+  c.clip_rewards = true;
   const auto path = write_temp(train_config_json(c));
   const TrainConfig back = load_train_config(path);
   std::filesystem::remove(path);
@@ -62,6 +63,7 @@ TEST(TrainConfig, JsonRoundTripKeepsEveryField) {
   EXPECT_EQ(back.mode, TrainMode::kPipelined);
   EXPECT_FLOAT_EQ(back.kfac.kl_clip, 0.002F);
   EXPECT_EQ(back.preprocess.noop_max, 30);
+  EXPECT_TRUE(back.clip_rewards);
   EXPECT_EQ(train_config_json(back), train_config_json(c));
 }
 

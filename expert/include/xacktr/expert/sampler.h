@@ -24,8 +24,15 @@ namespace xacktr::expert {
 
 inline constexpr std::size_t kDefaultExpertBatchSize = 256;
 
+// sign(reward): -1, 0 or 1 (Baselines' ClipRewardEnv). The learner's rollouts and the sampler's
+// expert returns use it when TrainConfig::clip_rewards is set.
+[[nodiscard]] constexpr float reward_sign(float reward) noexcept {
+  return static_cast<float>((reward > 0.0F) - (reward < 0.0F));
+}
+
 struct SamplerOptions {
-  double gamma = 0.99;  // discount of the returns; restarted at every trajectory's end
+  double gamma = 0.99;        // discount of the returns; restarted at every trajectory's end
+  bool clip_rewards = false;  // returns of sign(reward), as the learner sees them (TrainConfig)
 };
 
 // What the learner consumes. Buffers are reused across sample() calls (resized, not reallocated).

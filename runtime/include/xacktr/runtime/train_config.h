@@ -22,9 +22,13 @@ struct TrainConfig {
   std::int64_t total_frames = 5'000'000;  // raw frames (agent steps x frame skip)
   std::uint64_t seed = 1;
 
-  int num_envs = 32;            // paper
-  int rollout_steps = 20;       // T, paper
-  float gamma = 0.99F;          // paper
+  int num_envs = 32;       // paper
+  int rollout_steps = 20;  // T, paper
+  float gamma = 0.99F;     // paper
+  // Learn from sign(reward) (Baselines' ClipRewardEnv for Atari; use it for cartridges, whose
+  // rewards are 100..1000 points). Applies to rollout returns and expert returns alike; reported
+  // episode returns stay in raw points.
+  bool clip_rewards = false;
   float value_coef = 0.5F;      // Baselines
   float entropy_coef = 0.001F;  // paper
   float expert_coef = 1.0F;     // lambda_expert, paper
