@@ -24,11 +24,13 @@ ExpertDataset solve_dataset(const DatasetMeta& meta, Solver& solver, const Solve
     bool ok = false;
     if (plan && !plan->empty()) {
       recorder.begin_episode(seed, "solver:" + solver.name());
+      bool life_lost = false;
       for (const int action : *plan) {
         if (recorder.episode_over()) break;
-        recorder.step(action);
+        life_lost = recorder.step(action).life_lost || life_lost;
       }
-      ok = recorder.episode_over() && !recorder.episode_truncated() && recorder.episode_steps() == plan->size() &&
+      ok = (recorder.episode_over() || !options.require_terminal) && (options.allow_life_loss || !life_lost) &&
+           !recorder.episode_truncated() && recorder.episode_steps() == plan->size() &&
            recorder.episode_return() >= options.min_return;
     }
     if (ok) {

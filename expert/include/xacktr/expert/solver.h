@@ -30,6 +30,8 @@ struct SolveOptions {
   std::uint64_t first_seed = 1;  // episode seeds are first_seed, first_seed + 1, ...
   int max_failures = 64;         // give up (Error) after this many seeds without success
   double min_return = 1e-9;      // success: terminal, not truncated, and return >= min_return
+  bool require_terminal = true;  // false: a plan may stop before the episode ends (routes)
+  bool allow_life_loss = true;   // false: a plan whose steps lose a life fails
 };
 
 struct SolveReport {
