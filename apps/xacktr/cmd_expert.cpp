@@ -88,23 +88,25 @@ void run_solve(const ExpertArgs& a) {
     // Wall time is only reported, it never influences the search.
     auto started = std::chrono::steady_clock::now();
     std::clock_t started_cpu = std::clock();
-    dataset = expert::solve_route_dataset(
-        meta, solver, {.episodes = a.episodes, .first_seed = a.seed, .max_failures = a.max_failures}, &report, {},
-        [&](const expert::SolveReport& r) {
-          const auto now = std::chrono::steady_clock::now();
-          const std::clock_t now_cpu = std::clock();
-          const auto& s = solver.last_stats();
-          std::printf(
-              "%sepisode %d: score %.0f (first at search step %zu), %zu steps, %zu rooms on the route (%zu found), "
-              "%zu cells, %d iterations, %zu search steps, %zu deaths, %.1f s (%.1f s CPU)%s\n",
-              isatty(1) ? "\r" : "", r.episodes + r.failures, s.best_score, s.best_score_at_steps, s.plan_steps,
-              s.plan_rooms, s.rooms, s.cells, s.iterations, s.steps, s.deaths,
-              std::chrono::duration<double>(now - started).count(),
-              static_cast<double>(now_cpu - started_cpu) / CLOCKS_PER_SEC, s.target_reached ? " (target)" : "");
-          print_progress(r, a.episodes);
-          started = now;
-          started_cpu = now_cpu;
-        });
+    expert::SolveOptions solve = expert::route_solve_options();
+    solve.episodes = a.episodes;
+    solve.first_seed = a.seed;
+    solve.max_failures = a.max_failures;
+    dataset = expert::solve_dataset(meta, solver, solve, &report, {}, [&](const expert::SolveReport& r) {
+      const auto now = std::chrono::steady_clock::now();
+      const std::clock_t now_cpu = std::clock();
+      const auto& s = solver.last_stats();
+      std::printf(
+          "%sepisode %d: score %.0f (first at search step %zu), %zu steps, %zu rooms on the route (%zu found), "
+          "%zu cells, %d iterations, %zu search steps, %zu deaths, %.1f s (%.1f s CPU)%s\n",
+          isatty(1) ? "\r" : "", r.episodes + r.failures, s.best_score, s.best_score_at_steps, s.plan_steps,
+          s.plan_rooms, s.rooms, s.cells, s.iterations, s.steps, s.deaths,
+          std::chrono::duration<double>(now - started).count(),
+          static_cast<double>(now_cpu - started_cpu) / CLOCKS_PER_SEC, s.target_reached ? " (target)" : "");
+      print_progress(r, a.episodes);
+      started = now;
+      started_cpu = now_cpu;
+    });
   } else {
     throw_invalid_argument("no automatic expert for '" + a.env + "' (maze:... and cart:... envs have one)");
   }

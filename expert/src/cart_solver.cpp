@@ -275,17 +275,11 @@ std::optional<std::vector<int>> CartSolver::plan(emu::Env& env, std::uint64_t se
   return std::vector<int>(chosen->begin(), chosen->end());
 }
 
-ExpertDataset solve_route_dataset(const DatasetMeta& meta, Solver& solver, const RouteSolveOptions& options,
-                                  SolveReport* report, const EnvMaker& maker,
-                                  const std::function<void(const SolveReport&)>& progress) {
+SolveOptions route_solve_options() {
   SolveOptions o;
-  o.episodes = options.episodes;
-  o.first_seed = options.first_seed;
-  o.max_failures = options.max_failures;
-  o.min_return = options.min_return;
   o.require_terminal = false;
   o.allow_life_loss = false;
-  return solve_dataset(meta, solver, o, report, maker, progress);
+  return o;
 }
 
 std::vector<CellDimension> parse_cell_dimensions(std::string_view text) {

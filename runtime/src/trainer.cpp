@@ -105,6 +105,12 @@ struct HealthMeter {
   std::uint64_t lag_count = 0;
 };
 
+// Env i of a run: the hooks' core env (tests) or the config's, under the run's preprocessing.
+std::unique_ptr<emu::Env> make_agent_env(const TrainerHooks& hooks, const TrainConfig& config, int i) {
+  auto core = hooks.make_core_env ? hooks.make_core_env(i) : emu::make_env(config.env);
+  return emu::make_preprocessed(std::move(core), config.preprocess);
+}
+
 double busy_share(double busy_seconds, double interval_seconds) {
   if (!(interval_seconds > 0)) return 0.0;
   return std::clamp(busy_seconds / interval_seconds, 0.0, 1.0);
@@ -151,10 +157,7 @@ struct Trainer::Impl {
         action_rng(c.seed ^ 0xAC7ULL),
         expert_rng(c.seed ^ 0xE4BE27ULL) {}
 
-  std::unique_ptr<emu::Env> make_env(int i) const {
-    auto core = hooks.make_core_env ? hooks.make_core_env(i) : emu::make_env(config.env);
-    return emu::make_preprocessed(std::move(core), config.preprocess);
-  }
+  std::unique_ptr<emu::Env> make_env(int i) const { return make_agent_env(hooks, config, i); }
 
   void record_episode(const EpisodeRecord& e) {
     ++episodes;
@@ -230,8 +233,7 @@ struct Trainer::Impl {
 Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(std::move(config)) {
   config_.validate();
   // The network input follows the preprocessing: frame_stack planes of height x width.
-  const auto probe = emu::make_preprocessed(hooks.make_core_env ? hooks.make_core_env(0) : emu::make_env(config_.env),
-                                            config_.preprocess);
+  const auto probe = make_agent_env(hooks, config_, 0);
   const auto& frame = probe->spec().frame;
   if (frame.layout != emu::PixelLayout::kPlanar && frame.channels != 1) {
     throw_invalid_argument("training needs a grayscale (stacked) observation");

@@ -143,10 +143,10 @@ TEST(ExpertCartSolver, CollectsEveryCoinBeyondTheHazardWithoutLosingALife) {
   options.lives_info = "lives";
   options.target_score = 3.0;
   CartSolver solver(meta, options, hazard_maker());
-  RouteSolveOptions solve;
+  SolveOptions solve = route_solve_options();
   solve.episodes = 2;
   solve.max_failures = 0;
-  const ExpertDataset d = solve_route_dataset(meta, solver, solve, nullptr, hazard_maker());
+  const ExpertDataset d = solve_dataset(meta, solver, solve, nullptr, hazard_maker());
   ASSERT_EQ(d.trajectories.size(), 2U);
   for (const Trajectory& t : d.trajectories) {
     EXPECT_FLOAT_EQ(static_cast<float>(t.total_reward()), 3.0F);
@@ -245,11 +245,11 @@ TEST(ExpertCartSolver, CollectsCoinsOnTheHelloCartridgeNotUnderTsan) {
   options.max_search_steps = 20000;
   options.explore_steps = 30;
   CartSolver solver(meta, options);
-  RouteSolveOptions solve;
+  SolveOptions solve = route_solve_options();
   solve.episodes = 1;
   solve.max_failures = 0;
   SolveReport report;
-  const ExpertDataset d = solve_route_dataset(meta, solver, solve, &report);
+  const ExpertDataset d = solve_dataset(meta, solver, solve, &report);
   ASSERT_EQ(d.trajectories.size(), 1U);
   const Trajectory& t = d.trajectories[0];
   EXPECT_EQ(t.total_reward(), solver.last_stats().best_score);
@@ -272,10 +272,10 @@ TEST(ExpertCartSolver, TakesTheFirstKeyOnTheMontezumaLikeCartridgeNotUnderTsan) 
   options.max_search_steps = 40000;
   options.target_score = 100.0;
   CartSolver solver(meta, options);
-  RouteSolveOptions solve;
+  SolveOptions solve = route_solve_options();
   solve.episodes = 1;
   solve.max_failures = 0;
-  const ExpertDataset d = solve_route_dataset(meta, solver, solve);
+  const ExpertDataset d = solve_dataset(meta, solver, solve);
   ASSERT_EQ(d.trajectories.size(), 1U);
   const Trajectory& t = d.trajectories[0];
   EXPECT_TRUE(solver.last_stats().target_reached);

@@ -7,8 +7,8 @@
 // few steps before it (cells are archived only once they survived `survive_steps` more steps).
 // The plan is the best-scoring (then shortest) action sequence found when the budget (iterations,
 // search steps or a target score) runs out. It ends without a terminal, so it is recorded with
-// solve_route_dataset, which keeps an episode when it takes every planned step without losing a
-// life and collects at least min_return.
+// solve_dataset(..., route_solve_options()), which keeps an episode when it takes every planned
+// step without losing a life and collects at least min_return.
 //
 // The search runs on its own copy of the dataset's dynamics: the same core and the wrappers that
 // change what happens (sticky actions, no-op reset, action repeat, episodic life, time limit),
@@ -85,22 +85,11 @@ class CartSolver final : public Solver {
 // The preprocessing with only the stages that change dynamics (see above).
 [[nodiscard]] emu::PreprocessConfig dynamics_only(const emu::PreprocessConfig& config);
 
-struct RouteSolveOptions {
-  int episodes = 1;              // trajectories to produce
-  std::uint64_t first_seed = 1;  // episode seeds are first_seed, first_seed + 1, ...
-  int max_failures = 8;          // give up (Error) after this many seeds without success
-  double min_return = 1e-9;      // success: every planned step taken, no life lost, return >= this
-};
-
-// Like solve_dataset for plans that end without a terminal: records each plan from reset(seed)
-// through a Recorder and keeps it when all planned steps were taken (a terminal step may only be
-// the last one and must be neither a time limit nor a lost life), no step lost a life, and the
-// return is >= min_return. Throws Error(kInternal) naming the solver after more than
-// max_failures failed seeds. `progress`, if set, is called after every episode.
-[[nodiscard]] ExpertDataset solve_route_dataset(const DatasetMeta& meta, Solver& solver,
-                                                const RouteSolveOptions& options, SolveReport* report = nullptr,
-                                                const EnvMaker& maker = {},
-                                                const std::function<void(const SolveReport&)>& progress = {});
+// solve_dataset options for routes (plans that end without a terminal): no terminal required, and
+// a plan that loses a life fails; the rest are SolveOptions' defaults. solve_dataset keeps a
+// route when all planned steps were taken (a terminal step may only be the last one and must not
+// be a time limit), no step lost a life, and the return is >= min_return.
+[[nodiscard]] SolveOptions route_solve_options();
 
 // Parses a cell list "room,x/8,y/8,inventory" (NAME or NAME/DIVISOR, comma-separated).
 // Error(kInvalidArgument) naming the bad item.
