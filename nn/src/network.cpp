@@ -181,6 +181,50 @@ ConstRowMatrixMap<Scalar> BasicWorkspace<Scalar>::output_grads(std::size_t l) co
   return {data, rows, info.out_dim};
 }
 
+template <typename Scalar>
+void BasicWorkspace<Scalar>::gather_examples(const BasicWorkspace& from, std::span<const std::uint32_t> examples) {
+  if (&from == this) throw_invalid_argument("nn workspace: gather_examples from the workspace itself");
+  if (from.layout_->architecture() != layout_->architecture()) {
+    throw_invalid_argument("nn workspace: gather_examples from a workspace made for another architecture");
+  }
+  const bool training = mode_ == WorkspaceMode::kTraining;
+  if (training && from.mode_ != WorkspaceMode::kTraining) {
+    throw_invalid_argument("nn workspace: gather_examples into a training workspace needs a training source");
+  }
+  if (from.batch_ == 0) throw_invalid_argument("nn workspace: gather_examples from a workspace before any forward");
+  if (examples.empty() || examples.size() > static_cast<std::size_t>(max_batch_)) {
+    throw_invalid_argument("nn workspace: gather_examples of " + std::to_string(examples.size()) +
+                           " examples outside 1.." + std::to_string(max_batch_));
+  }
+  for (std::size_t i = 0; i < examples.size(); ++i) {
+    if (examples[i] >= static_cast<std::uint32_t>(from.batch_)) {
+      throw_invalid_argument("nn workspace: gather_examples index " + std::to_string(examples[i]) + " (entry " +
+                             std::to_string(i) + ") outside the source batch 0.." + std::to_string(from.batch_ - 1));
+    }
+  }
+  // Every buffer is example-major: example n owns `width` contiguous scalars at n * width.
+  const auto gather = [&](const Buffer& src, Buffer& dst, Index width) {
+    const auto bytes = static_cast<std::size_t>(width) * sizeof(Scalar);
+    for (std::size_t i = 0; i < examples.size(); ++i) {
+      std::memcpy(dst.data() + static_cast<Index>(i) * width, src.data() + static_cast<Index>(examples[i]) * width,
+                  bytes);
+    }
+  };
+  const auto& layers = layout_->layers();
+  for (std::size_t c = 0; c < layout_->num_convs(); ++c) {
+    const LayerInfo& l = layers[c];
+    if (training) gather(from.patches_[c], patches_[c], static_cast<Index>(l.in_dim + 1) * l.locations);
+    gather(from.conv_out_[c], conv_out_[c], static_cast<Index>(l.out_dim) * l.locations);
+  }
+  const LayerInfo& fc = layers[layout_->fc_layer()];
+  gather(from.fc_in_, fc_in_, fc.in_dim + 1);
+  gather(from.fc_out_, fc_out_, fc.out_dim + 1);
+  gather(from.logits_, logits_, layout_->num_actions());
+  gather(from.values_, values_, 1);
+  batch_ = static_cast<int>(examples.size());
+  have_grads_ = false;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Network
 

@@ -49,7 +49,6 @@ Learner::Learner(const nn::Architecture& arch, const TrainConfig& config, std::s
   const int stats_batch = kfac::statistics_sample_count(rollout_batch, config.kfac.stats_sample_fraction);
   if (stats_batch < rollout_batch) {
     stats_ws_ = std::make_unique<nn::Workspace>(layout, stats_batch, nn::WorkspaceMode::kTraining);
-    stats_obs_.assign(static_cast<std::size_t>(stats_batch) * layout.input_size(), 0);
   }
   grads_.assign(layout.param_count(), 0.0F);
   const auto max_batch = static_cast<std::size_t>(std::max(rollout_batch, config.expert_batch));
@@ -72,9 +71,8 @@ void Learner::fisher_pass(nn::Workspace& ws, int batch) {
                     std::span<const float>(d_values_.data(), n), {}, {.param_grads = false});
 }
 
-int Learner::accumulate_fisher_statistics(const Rollout& rollout, LearnerPhaseSeconds& seconds) {
+int Learner::accumulate_fisher_statistics(int batch, LearnerPhaseSeconds& seconds) {
   const auto& layout = network_.layout();
-  const int batch = rollout.samples();
   const int picked = kfac::statistics_sample_count(batch, config_.kfac.stats_sample_fraction);
   auto start = std::chrono::steady_clock::now();
   nn::Workspace* ws = &rollout_ws_;
@@ -82,11 +80,8 @@ int Learner::accumulate_fisher_statistics(const Rollout& rollout, LearnerPhaseSe
     if (!stats_ws_ || picked > stats_ws_->max_batch())
       throw_invalid_argument("learner: rollout larger than configured");
     kfac::choose_statistics_samples(batch, config_.kfac.stats_sample_fraction, fisher_rng_, stats_pick_);
-    const std::size_t bytes = layout.input_size();
-    for (std::size_t i = 0; i < stats_pick_.size(); ++i) {
-      std::copy_n(rollout.obs.data() + stats_pick_[i] * bytes, bytes, stats_obs_.data() + i * bytes);
-    }
-    network_.forward(*stats_ws_, std::span<const std::uint8_t>(stats_obs_.data(), stats_pick_.size() * bytes), picked);
+    // The subset's forward results are the rollout forward's: copied, not computed again.
+    stats_ws_->gather_examples(rollout_ws_, stats_pick_);
     ws = stats_ws_.get();
   }
   fisher_pass(*ws, picked);
@@ -114,7 +109,7 @@ LearnerStats Learner::update(const Rollout& rollout, const expert::ExpertBatch* 
   auto start = std::chrono::steady_clock::now();
   network_.forward(rollout_ws_, rollout.obs, batch);
   stats.seconds.forward = seconds_since(start);
-  if (optimizer_->statistics_due()) stats.statistics_samples = accumulate_fisher_statistics(rollout, stats.seconds);
+  if (optimizer_->statistics_due()) stats.statistics_samples = accumulate_fisher_statistics(batch, stats.seconds);
 
   start = std::chrono::steady_clock::now();
   nn::discounted_returns<float>(rollout.rewards, rollout.dones, rollout.bootstrap_values, config_.gamma,

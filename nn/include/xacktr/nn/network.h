@@ -74,6 +74,27 @@ class BasicWorkspace {
   [[nodiscard]] ConstRowMatrixMap<Scalar> layer_inputs(std::size_t l) const;
   [[nodiscard]] ConstRowMatrixMap<Scalar> output_grads(std::size_t l) const;
 
+  // Makes this workspace hold the forward results of examples[0..count) of `from`'s last
+  // forward(), in that order, as if forward() had run on those examples' observations with the
+  // same parameters: batch() becomes count, example i of this workspace is example examples[i]
+  // of `from`. Copies each example's columns of every forward buffer: logits, values, the conv
+  // outputs (ReLU masks of backward), the fc input and output, and in kTraining the patch
+  // matrices (the conv A sides and weight-gradient inputs). A following backward() (with or
+  // without parameter gradients), layer_inputs() and output_grads() then behave as after that
+  // forward; output_grads() needs a new backward(). Values equal the subset forward's up to
+  // float rounding (the GEMMs of a batch of another size may block differently). `from` is not
+  // changed; its backward buffers are not read. Meant for the learner's statistics subset: the
+  // rollout forward is not run a second time.
+  // Preconditions, each Error(kInvalidArgument) naming the problem, this workspace unchanged:
+  // `from` is another workspace (not *this) of the same architecture, `from.batch()` >= 1 (it ran
+  // forward()), every index < from.batch() (repeats allowed), 1 <= count <= max_batch(), and
+  // `from` is kTraining if this one is (an inference workspace keeps no patches).
+  // Cost: one memcpy per example and buffer, about (sum over convs of (K+1+filters)*locations +
+  // F + U + A + 3) scalars per example (~790 KB for the paper's float network), no allocation.
+  // Threading: like forward(), one call at a time on this workspace, on the calling thread; `from`
+  // may be read concurrently by other readers but not written.
+  void gather_examples(const BasicWorkspace& from, std::span<const std::uint32_t> examples);
+
  private:
   friend class BasicNetwork<Scalar>;
   using Buffer = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;

@@ -5,8 +5,9 @@
 // Per update, on the learner's own network and workspaces:
 //   1. forward(rollout obs), training mode
 //   2. only when the optimizer's statistics are due (kfac stats_interval_updates): a random
-//      subset of the rollout (kfac stats_sample_fraction, drawn with the Fisher Rng) is forwarded
-//      on a small workspace (the whole rollout's workspace when the fraction is 1), sampled-Fisher
+//      subset of the rollout (kfac stats_sample_fraction, drawn with the Fisher Rng) has its
+//      forward results from step 1 gathered into a small workspace (Workspace::gather_examples, no
+//      second forward; the whole rollout's workspace when the fraction is 1), sampled-Fisher
 //      output gradients (kfac/sampled_fisher.h) -> backward without parameter gradients ->
 //      per-layer accumulate_statistics(layer_inputs, output_grads)
 //   3. n-step returns with bootstrap, A2C loss output gradients -> backward into grads
@@ -35,7 +36,7 @@ namespace xacktr::runtime {
 // Wall seconds of the phases of one update (diagnostics only; nothing depends on them).
 struct LearnerPhaseSeconds {
   double forward = 0;     // rollout forward
-  double fisher = 0;      // statistics subset forward + sampled-Fisher backward
+  double fisher = 0;      // statistics subset choice and gather + sampled-Fisher backward
   double statistics = 0;  // accumulate_statistics, all layers
   double backward = 0;    // returns, A2C loss and its backward
   double expert = 0;      // expert forward, loss and backward
@@ -72,7 +73,7 @@ class Learner {
 
  private:
   // Steps 2 of the header comment; returns the number of samples used.
-  int accumulate_fisher_statistics(const Rollout& rollout, LearnerPhaseSeconds& seconds);
+  int accumulate_fisher_statistics(int batch, LearnerPhaseSeconds& seconds);
   void fisher_pass(nn::Workspace& ws, int batch);
 
   TrainConfig config_;
@@ -86,10 +87,10 @@ class Learner {
   std::vector<float> d_values_;
   std::vector<float> returns_;
   std::vector<float> advantages_;
-  // Statistics subset (stats_sample_fraction < 1): its workspace, sample indices and observations.
+  // Statistics subset (stats_sample_fraction < 1): its workspace (gathered from rollout_ws_) and
+  // sample indices.
   std::unique_ptr<nn::Workspace> stats_ws_;
   std::vector<std::uint32_t> stats_pick_;
-  std::vector<std::uint8_t> stats_obs_;
 };
 
 // The K-FAC layer shapes of a network layout, in layer order.
