@@ -267,8 +267,8 @@ void AreaResize::run(const std::uint8_t* src, std::uint8_t* dst) {
     return;
   }
   struct Packed final : RowSource {
-    const std::uint8_t* data;
-    std::size_t row_bytes;
+    const std::uint8_t* data = nullptr;
+    std::size_t row_bytes = 0;
     const std::uint8_t* row(int y, std::uint8_t* /*scratch*/) const noexcept override {
       return data + static_cast<std::size_t>(y) * row_bytes;
     }
@@ -297,14 +297,15 @@ void AreaResize::run(const RowSource& source, std::uint8_t* dst) {
       float* out[4];
       bool any = false;
       for (int r = 0; r < 4; ++r) {
+        const std::size_t yr = static_cast<std::size_t>(y) + static_cast<std::size_t>(r);
         rows[r] = source.row(y + r, scratch_.data() + static_cast<std::size_t>(r) * src_stride);
-        zero_row_[static_cast<std::size_t>(y + r)] = rows[r] == nullptr ? 1 : 0;
+        zero_row_[yr] = rows[r] == nullptr ? 1 : 0;
         if (rows[r] == nullptr) {
           rows[r] = zeros_.data();
         } else {
           any = true;
         }
-        out[r] = horizontal_.data() + static_cast<std::size_t>(y + r) * stride;
+        out[r] = horizontal_.data() + yr * stride;
       }
       if (any) {
         horizontal_pass_rows4(rows, src_width_, first_.data(), taps_.data(), taps_per_column_, dst_width_,

@@ -11,9 +11,9 @@
 // Layout: RGB is interleaved (r, g, b per pixel), tightly packed; counts are pixels or bytes as
 // named. Input and output ranges must not overlap.
 //
-// Threading: the kernels are pure functions, callable from any thread. force_kernel_level() is for
-// tests, called while no preprocessing runs on another thread (a change is seen per call, not
-// per frame); the other level functions may be called from any thread.
+// Threading: everything here may be called from any thread. The kernels are pure functions; the
+// forced level is an atomic, read once per kernel call (once per frame by AreaResize::run). As
+// every level gives the same bytes, forcing a level while kernels run elsewhere changes only speed.
 #pragma once
 
 #include <cstddef>
