@@ -16,7 +16,7 @@
 // Usage: kfac_bench [--updates N] [--warmup W] [--threads T] [--full-stats] [--fraction F]
 //                   [--stride S] [--stats-interval K] [--rank K] [--power-iterations Q]
 //                   [--no-low-rank] [--layers [--batch N] [--repeats R] [--interval I]
-//                   [--no-eigen-fc]] [--accuracy [--checkpoint FILE] [--spectrum]]
+//                   [--no-eigen-fc]] [--accuracy [--checkpoint FILE [--previous FILE]] [--spectrum]]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -39,7 +39,8 @@
 using xacktr::Rng;
 using namespace xacktr::kfac;
 
-int run_accuracy(const std::string& checkpoint, float damping, bool spectrum);  // kfac_bench_accuracy.cpp
+int run_accuracy(const std::string& checkpoint, const std::string& previous, float damping,
+                 bool spectrum);  // kfac_bench_accuracy.cpp
 
 namespace {
 
@@ -418,7 +419,7 @@ int run_learner(int updates, int warmup, int threads, const KfacConfig& kfac) {
 int main(int argc, char** argv) {
   int batch = 640, repeats = 3, interval = 10, updates = 20, warmup = 12, threads = 2;
   bool eigen_fc = true, layers = false, accuracy = false, spectrum = false;
-  std::string checkpoint;
+  std::string checkpoint, previous;
   KfacConfig kfac;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -459,6 +460,8 @@ int main(int argc, char** argv) {
       accuracy = true;
     else if (arg == "--checkpoint" && more)
       checkpoint = argv[++i];
+    else if (arg == "--previous" && more)
+      previous = argv[++i];
     else if (arg == "--spectrum")
       spectrum = true;
     else {
@@ -467,12 +470,12 @@ int main(int argc, char** argv) {
           "usage: kfac_bench [--updates N] [--warmup W] [--threads T] [--full-stats] [--fraction F] [--stride S]\n"
           "                  [--stats-interval K] [--rank K] [--power-iterations Q] [--no-low-rank]\n"
           "                  [--layers [--batch N] [--repeats R] [--interval I] [--no-eigen-fc]]\n"
-          "                  [--accuracy [--checkpoint FILE] [--spectrum]]\n");
+          "                  [--accuracy [--checkpoint FILE [--previous FILE]] [--spectrum]]\n");
       return 2;
     }
   }
   kfac.validate();
-  if (accuracy) return run_accuracy(checkpoint, kfac.damping, spectrum);
+  if (accuracy) return run_accuracy(checkpoint, previous, kfac.damping, spectrum);
   if (layers) return run_layers(batch, repeats, interval, eigen_fc, kfac);
   return run_learner(updates, warmup, threads, kfac);
 }

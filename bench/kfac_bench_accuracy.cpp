@@ -125,6 +125,72 @@ void spectrum_summary(const char* name, const Eigen::MatrixXf& a, float shift) {
       static_cast<long>((e.array() > static_cast<double>(shift)).count()));
 }
 
+// Warm start on live factors: `a_previous` from a checkpoint some updates before `a`. The
+// previous refresh is a cold one on a_previous (rank 256, default options); then the current
+// factors are refreshed cold (Gaussian sketch, 1 power iteration: 3 products) and warm (from the
+// previous basis, 2 products), and chained warm (4 more warm refreshes, each from the last).
+void compare_warm(const Eigen::MatrixXf& a_previous, const Eigen::MatrixXf& a, const Eigen::MatrixXf& g,
+                  float damping) {
+  xacktr::Rng rng(13);
+  std::string failure;
+  LayerPreconditioner exact, previous, cold, warm;
+  LowRankOptions options;  // defaults: rank 256, oversampling 32, 1 power iteration
+  if (!exact.compute(InverseMethod::kCholeskyFactoredDamping, a, g, damping, &failure) ||
+      !previous.compute(InverseMethod::kLowRankFactoredDamping, a_previous, g, damping, &failure, options)) {
+    std::printf("warm start: failed: %s\n", failure.c_str());
+    return;
+  }
+  double t0 = thread_seconds();
+  const bool cold_ok = cold.compute(InverseMethod::kLowRankFactoredDamping, a, g, damping, &failure, options);
+  const double cold_s = thread_seconds() - t0;
+  t0 = thread_seconds();
+  const bool warm_ok =
+      warm.compute(InverseMethod::kLowRankFactoredDamping, a, g, damping, &failure, options, &previous.basis);
+  const double warm_s = thread_seconds() - t0;
+  if (!cold_ok || !warm_ok) {
+    std::printf("warm start: failed: %s\n", failure.c_str());
+    return;
+  }
+  LayerPreconditioner chained = warm;
+  for (int i = 0; i < 4; ++i) {
+    LayerPreconditioner next;
+    if (!next.compute(InverseMethod::kLowRankFactoredDamping, a, g, damping, &failure, options, &chained.basis)) return;
+    chained = next;
+  }
+  const Eigen::Index out = g.rows(), in = a.rows();
+  Eigen::MatrixXf ja = a, jg = g;
+  ja.diagonal().array() += 1e-6F * a.diagonal().mean();
+  jg.diagonal().array() += 1e-6F * g.diagonal().mean();
+  const Eigen::MatrixXf la = Eigen::LLT<Eigen::MatrixXf>(ja).matrixL();
+  const Eigen::MatrixXf lg = Eigen::LLT<Eigen::MatrixXf>(jg).matrixL();
+  const Eigen::MatrixXf iid = gaussian(rng, out, in);
+  const Eigen::MatrixXf fisher = lg * gaussian(rng, out, in) * la.transpose();
+  const double drift = static_cast<double>((a - a_previous).norm() / a.norm());
+  std::printf("\nwarm start (live, previous checkpoint): ||A - A_prev|| / ||A|| = %.4f\n", drift);
+  std::printf("%-26s | %9s | %-17s | %-17s\n", "refresh (rank 256)", "refresh s", "iid: rel.err cos",
+              "fisher: rel.err cos");
+  Eigen::MatrixXf p_iid, p_fisher, work;
+  exact.apply(iid, p_iid, work);
+  exact.apply(fisher, p_fisher, work);
+  auto row = [&](const char* what, const LayerPreconditioner& p, double seconds) {
+    Eigen::MatrixXf q_iid, q_fisher;
+    p.apply(iid, q_iid, work);
+    p.apply(fisher, q_fisher, work);
+    auto rel = [](const Eigen::MatrixXf& x, const Eigen::MatrixXf& y) {
+      return static_cast<double>((x - y).norm()) / static_cast<double>(y.norm());
+    };
+    auto cosine = [](const Eigen::MatrixXf& x, const Eigen::MatrixXf& y) {
+      return x.cast<double>().cwiseProduct(y.cast<double>()).sum() /
+             (x.cast<double>().norm() * y.cast<double>().norm());
+    };
+    std::printf("%-26s | %9.3f | %8.4f %8.5f | %8.4f %8.5f\n", what, seconds, rel(q_iid, p_iid), cosine(q_iid, p_iid),
+                rel(q_fisher, p_fisher), cosine(q_fisher, p_fisher));
+  };
+  row("cold, 1 power iteration", cold, cold_s);
+  row("warm from previous basis", warm, warm_s);
+  row("warm, 5 chained", chained, warm_s);
+}
+
 void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& g, float damping, bool spectrum) {
   xacktr::Rng rng(11);
   LayerPreconditioner exact;
@@ -154,7 +220,7 @@ void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& 
               exact_refresh, exact_apply);
   std::printf("%-5s %-5s | %9s %9s | %-17s | %-17s\n", "rank", "iters", "refresh s", "apply s", "iid: rel.err cos",
               "fisher: rel.err cos");
-  for (const int rank : {128, 256, 512}) {
+  for (const int rank : {64, 128, 256, 512}) {
     for (const int iters : {1, 2}) {
       LowRankOptions options;
       options.rank = rank;
@@ -186,7 +252,7 @@ void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& 
 
 }  // namespace
 
-int run_accuracy(const std::string& checkpoint, float damping, bool spectrum) {
+int run_accuracy(const std::string& checkpoint, const std::string& previous, float damping, bool spectrum) {
   std::printf(
       "kfac_bench --accuracy: fc layer, low-rank A side vs exact factored damping, damping %g, Eigen %d.%d.%d, "
       "SIMD %s\n",
@@ -203,6 +269,14 @@ int run_accuracy(const std::string& checkpoint, float damping, bool spectrum) {
       return 1;
     }
     compare("live (checkpoint)", la, lg, damping, spectrum);
+    if (!previous.empty()) {
+      Eigen::MatrixXf pa, pg;
+      if (!live_fc_factors(previous, pa, pg)) {
+        std::fprintf(stderr, "kfac_bench: %s: no K-FAC state of the paper net found\n", previous.c_str());
+        return 1;
+      }
+      compare_warm(pa, la, lg, damping);
+    }
   }
   return 0;
 }

@@ -14,8 +14,9 @@
 namespace xacktr::kfac {
 namespace {
 
-// 2: velocity in column-major order; 3: low-rank A preconditioner records (method 2).
-constexpr std::uint32_t kStateVersion = 3;
+// 2: velocity in column-major order; 3: low-rank A preconditioner records (method 2);
+// 4: factored records hold the dense damped G inverse, low-rank records their Ritz basis.
+constexpr std::uint32_t kStateVersion = 4;
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -25,11 +26,20 @@ std::string shape_text(int in, int out, int locations) {
   return std::to_string(in) + "x" + std::to_string(out) + "@" + std::to_string(locations);
 }
 
-// Fixed-order double accumulation: independent of alignment, hence of addresses.
+// Double accumulation in a fixed order that depends on n only (lane i % 8, lanes summed in a fixed
+// tree), never on alignment or addresses; the 8 independent lanes let the compiler vectorize.
 double dot(const float* px, const float* py, Eigen::Index n) {
-  double sum = 0.0;
-  for (Eigen::Index i = 0; i < n; ++i) sum += static_cast<double>(px[i]) * static_cast<double>(py[i]);
-  return sum;
+  constexpr Eigen::Index kLanes = 8;
+  double lane[kLanes] = {};
+  const Eigen::Index blocked = n - n % kLanes;
+  for (Eigen::Index i = 0; i < blocked; i += kLanes) {
+    for (Eigen::Index k = 0; k < kLanes; ++k) {
+      lane[k] += static_cast<double>(px[i + k]) * static_cast<double>(py[i + k]);
+    }
+  }
+  for (Eigen::Index i = blocked; i < n; ++i)
+    lane[i - blocked] += static_cast<double>(px[i]) * static_cast<double>(py[i]);
+  return ((lane[0] + lane[4]) + (lane[2] + lane[6])) + ((lane[1] + lane[5]) + (lane[3] + lane[7]));
 }
 
 }  // namespace
@@ -70,6 +80,24 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
     const int g = load[1] < load[0] ? 1 : 0;
     stats_group_[i] = g;
     load[g] += cost[i];
+  }
+  // Apply groups of the exact-damping layers (cost out * in * (out + in) per layer), the same
+  // greedy split; factored layers (-1) split themselves.
+  apply_group_.assign(layers_.size(), -1);
+  apply_scratch_.resize(layers_.size());
+  double apply_load[2] = {0.0, 0.0};
+  std::vector<double> apply_cost(layers_.size());
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    const LayerShape& s = layers_[i];
+    apply_cost[i] = static_cast<double>(s.out) * s.in_with_bias * (static_cast<double>(s.out) + s.in_with_bias);
+  }
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t x, std::size_t y) { return apply_cost[x] > apply_cost[y]; });
+  for (const std::size_t i : order) {
+    if (methods_[i] != InverseMethod::kEigenExactDamping) continue;
+    const int g = apply_load[1] < apply_load[0] ? 1 : 0;
+    apply_group_[i] = g;
+    apply_load[g] += apply_cost[i];
   }
   if (config_.background_refresh && config_.refresh_lag_updates > 0) worker_ = std::make_unique<RefreshWorker>();
 }
@@ -186,6 +214,11 @@ std::unique_ptr<RefreshJob> KfacOptimizer::make_job(std::int64_t consume_at) con
   job->names = names_;
   job->damping = config_.damping;
   job->low_rank = config_.low_rank_options();
+  // Warm start from the preconditioner installed now: fixed by the schedule (installs happen
+  // before requests in process_schedule), never by thread timing.
+  if (active_ && job->low_rank.warm_start) {
+    for (const auto& layer : active_->layers) job->warm_bases.push_back(layer.basis);
+  }
   job->consume_at_update = consume_at;
   return job;
 }
@@ -329,9 +362,21 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
   }
 
   if (!active_) return skip("no valid preconditioner");
+  // Exact-damping layers are applied serially in two fixed groups (one per thread); factored
+  // layers split their own work in two. Neither split depends on compute_threads.
+  const bool parallel = config_.compute_threads >= 2;
+  auto apply_group = [&](int which) {
+    for (std::size_t i = 0; i < layers_.size(); ++i) {
+      if (apply_group_[i] == which) active_->layers[i].apply(gradients[i], update_scratch_[i], apply_scratch_[i]);
+    }
+  };
+  detail::run_two_way(
+      parallel, [&] { apply_group(0); }, [&] { apply_group(1); });
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    if (apply_group_[i] < 0) active_->layers[i].apply(gradients[i], update_scratch_[i], work_scratch_, parallel);
+  }
   double pg = 0.0;
   for (std::size_t i = 0; i < layers_.size(); ++i) {
-    active_->layers[i].apply(gradients[i], update_scratch_[i], work_scratch_, config_.compute_threads >= 2);
     pg += dot(update_scratch_[i].data(), gradients[i].data(), gradients[i].size());
   }
   report.vfv = static_cast<double>(lr) * static_cast<double>(lr) * pg;

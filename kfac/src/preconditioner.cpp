@@ -34,6 +34,17 @@ bool damped_cholesky(const Eigen::MatrixXf& m, float shift, Eigen::MatrixXf& l) 
   return l.allFinite();
 }
 
+// inverse = (m + shift I)^-1 from its Cholesky factor, symmetrized (full storage).
+bool damped_inverse(const Eigen::MatrixXf& m, float shift, Eigen::MatrixXf& inverse) {
+  Eigen::MatrixXf damped = m;
+  damped.diagonal().array() += shift;
+  const Eigen::LLT<Eigen::MatrixXf> llt(damped);
+  if (llt.info() != Eigen::Success) return false;
+  inverse = llt.solve(Eigen::MatrixXf::Identity(m.rows(), m.cols()));
+  inverse = (0.5F * (inverse + inverse.transpose())).eval();
+  return inverse.allFinite();
+}
+
 // Replaces the columns of y by an orthonormal basis of their span (thin Householder QR).
 bool orthonormalize(Eigen::MatrixXf& y) {
   const Eigen::HouseholderQR<Eigen::MatrixXf> qr(y);
@@ -49,23 +60,35 @@ double trace_mean(const Eigen::MatrixXf& m) {
 
 }  // namespace
 
-bool low_rank_damped_inverse(const Eigen::MatrixXf& a, float shift, const LowRankOptions& options,
-                             Eigen::VectorXf& d_inv, Eigen::MatrixXf& w) {
-  const Eigen::Index n = a.rows();
-  const Eigen::Index width = std::clamp<Eigen::Index>(
+Eigen::Index low_rank_sketch_width(Eigen::Index n, const LowRankOptions& options) {
+  return std::clamp<Eigen::Index>(
       static_cast<Eigen::Index>(options.rank) + static_cast<Eigen::Index>(options.oversampling), 1, n);
+}
+
+bool low_rank_damped_inverse(const Eigen::MatrixXf& a, float shift, const LowRankOptions& options,
+                             Eigen::VectorXf& d_inv, Eigen::MatrixXf& w, const Eigen::MatrixXf* warm_basis,
+                             Eigen::MatrixXf* basis_out) {
+  const Eigen::Index n = a.rows();
+  const Eigen::Index width = low_rank_sketch_width(n, options);
   const Eigen::Index k = std::clamp<Eigen::Index>(options.rank, 1, width);
+  const bool warm = options.warm_start && warm_basis != nullptr && warm_basis->rows() == n &&
+                    warm_basis->cols() == width && warm_basis->allFinite();
   // Randomized subspace iteration (Halko, Martinsson & Tropp 2011, Alg. 4.4) from a fixed
-  // Gaussian test matrix, then Rayleigh-Ritz in the final basis.
-  Rng rng(options.seed);
+  // Gaussian test matrix, or one more iteration from the previous refresh's basis, then
+  // Rayleigh-Ritz in the final basis.
   Eigen::MatrixXf q(n, width);
-  for (Eigen::Index i = 0; i < q.size(); ++i) q.data()[i] = static_cast<float>(rng.normal());
   Eigen::MatrixXf y(n, width);
-  y.noalias() = a * q;
-  for (int it = 0; it < options.power_iterations; ++it) {
-    if (!orthonormalize(y)) return false;
-    q.noalias() = a * y;
-    y.swap(q);
+  if (warm) {
+    y.noalias() = a * *warm_basis;
+  } else {
+    Rng rng(options.seed);
+    for (Eigen::Index i = 0; i < q.size(); ++i) q.data()[i] = static_cast<float>(rng.normal());
+    y.noalias() = a * q;
+    for (int it = 0; it < options.power_iterations; ++it) {
+      if (!orthonormalize(y)) return false;
+      q.noalias() = a * y;
+      y.swap(q);
+    }
   }
   if (!orthonormalize(y)) return false;
   q.noalias() = a * y;
@@ -80,6 +103,12 @@ bool low_rank_damped_inverse(const Eigen::MatrixXf& a, float shift, const LowRan
   const Eigen::MatrixXf s = eig.eigenvectors().rightCols(k).cast<float>();
   Eigen::MatrixXf u(n, k);
   u.noalias() = y * s;
+  if (basis_out != nullptr) {
+    // All width Ritz vectors, largest Ritz value first.
+    const Eigen::MatrixXf all = eig.eigenvectors().rowwise().reverse().cast<float>();
+    basis_out->resize(n, width);
+    basis_out->noalias() = y * all;
+  }
   // D = residual diagonal (clipped at 0) + shift; z = D^-1/2 U theta^1/2.
   Eigen::VectorXd d(n);
   Eigen::MatrixXd z(n, k);
@@ -117,7 +146,8 @@ float trace_norm_ratio(const Eigen::MatrixXf& a, const Eigen::MatrixXf& g) {
 }
 
 bool LayerPreconditioner::compute(InverseMethod m, const Eigen::MatrixXf& a, const Eigen::MatrixXf& g, float eps,
-                                  std::string* failure, const LowRankOptions& low_rank) {
+                                  std::string* failure, const LowRankOptions& low_rank,
+                                  const Eigen::MatrixXf* warm_basis) {
   method = m;
   damping = eps;
   q_a.resize(0, 0);
@@ -125,9 +155,10 @@ bool LayerPreconditioner::compute(InverseMethod m, const Eigen::MatrixXf& a, con
   e_a.resize(0);
   e_g.resize(0);
   l_a.resize(0, 0);
-  l_g.resize(0, 0);
+  g_inv.resize(0, 0);
   d_inv.resize(0);
   w.resize(0, 0);
+  basis.resize(0, 0);
   pi = 1.0F;
   if (m == InverseMethod::kEigenExactDamping) {
     if (!eigen_decompose(a, q_a, e_a)) {
@@ -143,7 +174,7 @@ bool LayerPreconditioner::compute(InverseMethod m, const Eigen::MatrixXf& a, con
   pi = trace_norm_ratio(a, g);
   const float root_eps = std::sqrt(eps);
   if (m == InverseMethod::kLowRankFactoredDamping) {
-    if (!low_rank_damped_inverse(a, pi * root_eps, low_rank, d_inv, w)) {
+    if (!low_rank_damped_inverse(a, pi * root_eps, low_rank, d_inv, w, warm_basis, &basis)) {
       *failure = "low-rank approximation of the damped A failed or is not finite";
       return false;
     }
@@ -151,7 +182,7 @@ bool LayerPreconditioner::compute(InverseMethod m, const Eigen::MatrixXf& a, con
     *failure = "Cholesky factorisation of the damped A failed";
     return false;
   }
-  if (!damped_cholesky(g, root_eps / pi, l_g)) {
+  if (!damped_inverse(g, root_eps / pi, g_inv)) {
     *failure = "Cholesky factorisation of the damped G failed";
     return false;
   }
@@ -173,17 +204,17 @@ void LayerPreconditioner::apply(const Eigen::Ref<const Eigen::MatrixXf>& grad, E
     out.swap(work);
     return;
   }
-  // dW A_damped^-1, independent per row of dW: kCholeskyFactoredDamping right-solves with
+  // work = dW A_damped^-1, independent per row of dW: kCholeskyFactoredDamping right-solves with
   // L_A^-T L_A^-1; kLowRankFactoredDamping multiplies by diag(d_inv) - w w^T (two GEMMs).
   const bool low_rank = method == InverseMethod::kLowRankFactoredDamping;
   if (low_rank) {
-    out.resize(grad.rows(), grad.cols());
+    work.resize(grad.rows(), grad.cols());
   } else {
-    out = grad;
+    work = grad;
   }
   auto a_side = [&](Eigen::Index first, Eigen::Index count) {
     if (count == 0) return;
-    auto rows = out.middleRows(first, count);
+    auto rows = work.middleRows(first, count);
     if (low_rank) {
       const auto in = grad.middleRows(first, count);
       Eigen::MatrixXf t(count, w.cols());
@@ -195,15 +226,14 @@ void LayerPreconditioner::apply(const Eigen::Ref<const Eigen::MatrixXf>& grad, E
     l_a.transpose().triangularView<Eigen::Upper>().solveInPlace<Eigen::OnTheRight>(rows);
     l_a.triangularView<Eigen::Lower>().solveInPlace<Eigen::OnTheRight>(rows);
   };
-  const Eigen::Index half_rows = out.rows() / 2;
+  const Eigen::Index half_rows = work.rows() / 2;
   detail::run_two_way(
-      parallel && half_rows > 0, [&] { a_side(0, half_rows); }, [&] { a_side(half_rows, out.rows() - half_rows); });
-  // G_damped^-1 (.) = L_G^-T L_G^-1 (.): left solves, independent per column.
+      parallel && half_rows > 0, [&] { a_side(0, half_rows); }, [&] { a_side(half_rows, work.rows() - half_rows); });
+  // out = G_damped^-1 work: one GEMM, independent per column.
+  out.resize(grad.rows(), grad.cols());
   auto g_side = [&](Eigen::Index first, Eigen::Index count) {
     if (count == 0) return;
-    auto cols = out.middleCols(first, count);
-    l_g.triangularView<Eigen::Lower>().solveInPlace(cols);
-    l_g.transpose().triangularView<Eigen::Upper>().solveInPlace(cols);
+    out.middleCols(first, count).noalias() = g_inv * work.middleCols(first, count);
   };
   const Eigen::Index half_cols = out.cols() / 2;
   detail::run_two_way(
@@ -221,13 +251,15 @@ void LayerPreconditioner::save(ByteWriter& out) const {
   } else if (method == InverseMethod::kCholeskyFactoredDamping) {
     out.put(pi);
     put_matrix(out, l_a);
-    put_matrix(out, l_g);
+    put_matrix(out, g_inv);
   } else {
     out.put(pi);
     out.put(static_cast<std::uint32_t>(w.cols()));
     out.put_array(std::span<const float>(d_inv.data(), static_cast<std::size_t>(d_inv.size())));
     put_matrix(out, w);
-    put_matrix(out, l_g);
+    put_matrix(out, g_inv);
+    out.put(static_cast<std::uint32_t>(basis.cols()));
+    put_matrix(out, basis);
   }
 }
 
@@ -275,8 +307,17 @@ void LayerPreconditioner::load(ByteReader& in, int dim_a, int dim_g) {
       next.w.resize(dim_a, static_cast<Eigen::Index>(rank));
       get_matrix(in, next.w, "low-rank A correction");
     }
-    next.l_g.resize(dim_g, dim_g);
-    get_matrix(in, next.l_g, "G Cholesky factor");
+    next.g_inv.resize(dim_g, dim_g);
+    get_matrix(in, next.g_inv, "damped G inverse");
+    if (next.method == InverseMethod::kLowRankFactoredDamping) {
+      const auto width = in.get_in_range<std::uint32_t>(0, static_cast<std::uint32_t>(dim_a), "low-rank A basis width");
+      if (width != 0 && width < static_cast<std::uint32_t>(next.w.cols())) {
+        in.fail("low-rank A basis width " + std::to_string(width) + " is below the rank " +
+                std::to_string(next.w.cols()));
+      }
+      next.basis.resize(dim_a, static_cast<Eigen::Index>(width));
+      get_matrix(in, next.basis, "low-rank A basis");
+    }
   }
   *this = std::move(next);
 }
@@ -285,12 +326,14 @@ PreconditionerSet compute_preconditioners(const std::vector<const Eigen::MatrixX
                                           const std::vector<const Eigen::MatrixXf*>& g,
                                           const std::vector<InverseMethod>& methods,
                                           const std::vector<std::string>& names, float eps,
-                                          const LowRankOptions& low_rank) {
+                                          const LowRankOptions& low_rank,
+                                          const std::vector<const Eigen::MatrixXf*>& warm_bases) {
   PreconditionerSet set;
   set.layers.resize(methods.size());
   for (std::size_t i = 0; i < methods.size(); ++i) {
     std::string failure;
-    if (!set.layers[i].compute(methods[i], *a[i], *g[i], eps, &failure, low_rank)) {
+    const Eigen::MatrixXf* warm = i < warm_bases.size() ? warm_bases[i] : nullptr;
+    if (!set.layers[i].compute(methods[i], *a[i], *g[i], eps, &failure, low_rank, warm)) {
       set.failure = "layer '" + names[i] + "': " + failure;
       set.layers.clear();
       return set;

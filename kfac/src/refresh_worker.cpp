@@ -7,11 +7,13 @@ namespace xacktr::kfac {
 void RefreshJob::run() {
   std::vector<const Eigen::MatrixXf*> pa;
   std::vector<const Eigen::MatrixXf*> pg;
+  std::vector<const Eigen::MatrixXf*> pw;
   for (std::size_t i = 0; i < a.size(); ++i) {
     pa.push_back(&a[i]);
     pg.push_back(&g[i]);
+    pw.push_back(i < warm_bases.size() && warm_bases[i].size() > 0 ? &warm_bases[i] : nullptr);
   }
-  result = compute_preconditioners(pa, pg, methods, names, damping, low_rank);
+  result = compute_preconditioners(pa, pg, methods, names, damping, low_rank, pw);
 }
 
 RefreshWorker::RefreshWorker() : thread_([this] { run(); }) {}

@@ -158,6 +158,8 @@ TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) 
             f.low_rank_oversampling = vv.get<int>();
           else if (kk == "low_rank_power_iterations")
             f.low_rank_power_iterations = vv.get<int>();
+          else if (kk == "low_rank_warm_start")
+            f.low_rank_warm_start = vv.get<bool>();
           else
             return false;
           return true;
@@ -248,7 +250,8 @@ std::string train_config_json(const TrainConfig& c) {
                {"stats_interval_updates", f.stats_interval_updates},
                {"low_rank_a_rank", f.low_rank_a_rank},
                {"low_rank_oversampling", f.low_rank_oversampling},
-               {"low_rank_power_iterations", f.low_rank_power_iterations}};
+               {"low_rank_power_iterations", f.low_rank_power_iterations},
+               {"low_rank_warm_start", f.low_rank_warm_start}};
   const auto& p = c.preprocess;
   j["preprocess"] = {{"frame_skip", p.frame_skip},
                      {"max_pool", p.max_pool},

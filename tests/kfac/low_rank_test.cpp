@@ -33,10 +33,12 @@ double cosine(const Eigen::MatrixXf& x, const Eigen::MatrixXf& y) {
 
 // A = E[a a^T] of ReLU(z M + 0.3) with a latent z of `latent` dims whose scales decay as i^-0.7
 // (a few dominant directions, a long tail, full rank after the ReLU), plus the bias input.
-Eigen::MatrixXf relu_factor(Rng& rng, Eigen::Index in_with_bias, Eigen::Index samples, Eigen::Index latent) {
+// `mix` (latent x in_with_bias - 1) fixes the distribution; without it a new one is drawn.
+Eigen::MatrixXf relu_factor(Rng& rng, Eigen::Index in_with_bias, Eigen::Index samples, Eigen::Index latent,
+                            const RowMatrixXf* given_mix = nullptr) {
   RowMatrixXf z = random_rows(rng, samples, latent);
   for (Eigen::Index j = 0; j < latent; ++j) z.col(j) *= std::pow(static_cast<float>(j + 1), -0.7F);
-  const RowMatrixXf mix = random_rows(rng, latent, in_with_bias - 1);
+  const RowMatrixXf mix = given_mix != nullptr ? *given_mix : random_rows(rng, latent, in_with_bias - 1);
   RowMatrixXf rows(samples, in_with_bias);
   rows.leftCols(in_with_bias - 1) = ((z * mix).array() + 0.3F).cwiseMax(0.0F).matrix();
   rows.col(in_with_bias - 1).setOnes();
@@ -113,6 +115,70 @@ TEST(KfacLowRank, CloseToTheExactFactoredDampingOnAReluFactorNotUnderTsan) {
   approx.apply(fisher, p_approx, work);
   wider.apply(fisher, p_wider, work);
   EXPECT_LT(relative(p_wider, p_exact), relative(p_approx, p_exact));
+}
+
+// Warm start: a refresh that starts from the previous refresh's Ritz basis (the factor drifted as
+// over 10 updates of decay 0.99) is at least as close to the exact factored damping as a cold one
+// with a power iteration, at 2 instead of 3 products; with warm_start off the basis is ignored.
+TEST(KfacLowRank, WarmStartFromThePreviousBasisIsAsAccurateAsColdNotUnderTsan) {
+  Rng rng(11);
+  const Eigen::Index in = 1025, out = 32;
+  // Ten updates of decay 0.99 replace about 10 % of the running average with new samples of the
+  // same distribution.
+  const RowMatrixXf mix = random_rows(rng, 256, in - 1);
+  const Eigen::MatrixXf a_old = relu_factor(rng, in, 3000, 256, &mix);
+  const Eigen::MatrixXf a_new_batch = relu_factor(rng, in, 300, 256, &mix);
+  const Eigen::MatrixXf a = 0.9F * a_old + 0.1F * a_new_batch;
+  const RowMatrixXf g_rows = random_rows(rng, 2000, out, 0.05F);
+  Eigen::MatrixXf g;
+  batch_covariance(g_rows, 1.0F / 2000.0F, g);
+  const float eps = 0.01F;
+  std::string failure;
+  LayerPreconditioner exact, previous, cold, warm, ignored;
+  ASSERT_TRUE(exact.compute(InverseMethod::kCholeskyFactoredDamping, a, g, eps, &failure)) << failure;
+  LowRankOptions options;
+  options.rank = 96;
+  options.oversampling = 16;
+  ASSERT_TRUE(previous.compute(InverseMethod::kLowRankFactoredDamping, a_old, g, eps, &failure, options)) << failure;
+  ASSERT_EQ(previous.basis.rows(), in);
+  ASSERT_EQ(previous.basis.cols(), 112);
+  // The basis is orthonormal.
+  const Eigen::MatrixXf gram = previous.basis.transpose() * previous.basis;
+  EXPECT_LT((gram - Eigen::MatrixXf::Identity(112, 112)).cwiseAbs().maxCoeff(), 1e-3F);
+  ASSERT_TRUE(cold.compute(InverseMethod::kLowRankFactoredDamping, a, g, eps, &failure, options)) << failure;
+  ASSERT_TRUE(warm.compute(InverseMethod::kLowRankFactoredDamping, a, g, eps, &failure, options, &previous.basis))
+      << failure;
+  EXPECT_FALSE(warm.w == cold.w);  // the basis was used
+  Eigen::MatrixXf ja = a;
+  ja.diagonal().array() += 1e-6F;
+  const Eigen::MatrixXf la = Eigen::LLT<Eigen::MatrixXf>(ja).matrixL();
+  const Eigen::MatrixXf lg = Eigen::LLT<Eigen::MatrixXf>(g).matrixL();
+  const Eigen::MatrixXf fisher = lg * Eigen::MatrixXf(random_rows(rng, out, in)) * la.transpose();
+  Eigen::MatrixXf p_exact, p_cold, p_warm, work;
+  exact.apply(fisher, p_exact, work);
+  cold.apply(fisher, p_cold, work);
+  warm.apply(fisher, p_warm, work);
+  const double rel_cold = relative(p_cold, p_exact), rel_warm = relative(p_warm, p_exact);
+  std::printf("fisher relative error: cold (1 power iteration) %.4f, warm %.4f\n", rel_cold, rel_warm);
+  EXPECT_LT(rel_warm, rel_cold * 1.05);
+  // Chained warm refreshes (each from the last) do not drift away.
+  LayerPreconditioner chained = warm;
+  for (int i = 0; i < 3; ++i) {
+    LayerPreconditioner next;
+    ASSERT_TRUE(next.compute(InverseMethod::kLowRankFactoredDamping, a, g, eps, &failure, options, &chained.basis));
+    chained = next;
+  }
+  Eigen::MatrixXf p_chained;
+  chained.apply(fisher, p_chained, work);
+  EXPECT_LT(relative(p_chained, p_exact), rel_warm * 1.05);
+  // warm_start off, or a basis of the wrong shape: exactly the cold refresh.
+  options.warm_start = false;
+  ASSERT_TRUE(ignored.compute(InverseMethod::kLowRankFactoredDamping, a, g, eps, &failure, options, &previous.basis));
+  EXPECT_TRUE(ignored.w == cold.w);
+  options.warm_start = true;
+  const Eigen::MatrixXf narrow = previous.basis.leftCols(50);
+  ASSERT_TRUE(ignored.compute(InverseMethod::kLowRankFactoredDamping, a, g, eps, &failure, options, &narrow));
+  EXPECT_TRUE(ignored.w == cold.w);
 }
 
 TEST(KfacLowRank, DeterministicAndSplitIndependent) {

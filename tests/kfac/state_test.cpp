@@ -184,15 +184,15 @@ TEST(KfacState, DamagedStateIsRejectedAndChangesNothing) {
   auto wrong_version = good;
   wrong_version[0] = 9;
   expect_rejected(wrong_version);
-  // An older version (2: before the low-rank records) is rejected with a clear message.
+  // An older version (3: before the dense G inverse and the warm-start basis) is rejected with a clear message.
   auto old_version = good;
-  old_version[0] = 2;
+  old_version[0] = 3;
   expect_rejected(old_version);
   try {
     ByteReader in(old_version, "ckpt/run.ckpt (kfac)");
     target.load_state(in);
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("kfac state version 2, this build reads only version 3 (an older"),
+    EXPECT_NE(std::string(e.what()).find("kfac state version 3, this build reads only version 4 (an older"),
               std::string::npos)
         << e.what();
   }

@@ -51,6 +51,9 @@ struct LowRankOptions {
   int oversampling = 32;               // extra sketch columns (sketch width = rank + oversampling)
   int power_iterations = 1;            // subspace iterations after the first sketch
   std::uint64_t seed = 0x5EEDF00DULL;  // Gaussian test matrix (fixed: refreshes are deterministic)
+  // Start each refresh after the first from the previous refresh's Ritz basis and do one subspace
+  // iteration (2 products instead of power_iterations + 2).
+  bool warm_start = true;
 };
 
 struct LayerShape {
@@ -102,6 +105,11 @@ struct KfacConfig {
   int low_rank_oversampling = 32;
   // Subspace (power) iterations q of the range finder: q + 2 products A x (n x (rank + p)).
   int low_rank_power_iterations = 1;
+  // Refreshes after the first start the range finder from the previous refresh's Ritz basis (the
+  // factors change slowly: decay 0.99, 10 updates between refreshes) and do one subspace
+  // iteration, 2 products instead of low_rank_power_iterations + 2 (docs/kfac.md, "Warm start").
+  // The basis is part of the optimizer state, so resumed runs stay bit-identical.
+  bool low_rank_warm_start = true;
   // Statistics cost (docs/kfac.md, "Statistics subsampling"). The factors are expectations, so
   // any unbiased subset of the rollout estimates them; the running average (window ~1 / (1 -
   // stats_decay) = 100 batches) then averages the extra noise away.
@@ -136,6 +144,7 @@ struct KfacConfig {
     o.rank = low_rank_a_rank;
     o.oversampling = low_rank_oversampling;
     o.power_iterations = low_rank_power_iterations;
+    o.warm_start = low_rank_warm_start;
     return o;
   }
 };

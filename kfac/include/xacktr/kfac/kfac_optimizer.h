@@ -144,8 +144,10 @@ class KfacOptimizer {
   mutable std::unique_ptr<Pending> pending_;  // mutable: save_state settles an in-flight job
   std::unique_ptr<RefreshWorker> worker_;
   // Scratch (no state): reused buffers for statistics and preconditioning.
-  std::vector<int> stats_group_;      // statistics group (0 or 1) of each layer
-  Eigen::MatrixXf stats_scratch_[2];  // one per statistics group
+  std::vector<int> stats_group_;                // statistics group (0 or 1) of each layer
+  std::vector<int> apply_group_;                // step: apply group (0 or 1) of exact-damping layers, -1 factored
+  std::vector<Eigen::MatrixXf> apply_scratch_;  // per layer: scratch of the grouped applies
+  Eigen::MatrixXf stats_scratch_[2];            // one per statistics group
   std::vector<Eigen::MatrixXf> update_scratch_;
   Eigen::MatrixXf work_scratch_;
 };

@@ -18,18 +18,25 @@ struct LayerPreconditioner {
   // kEigenExactDamping: eigenbases and eigenvalues clipped at zero.
   Eigen::MatrixXf q_a, q_g;
   Eigen::VectorXf e_a, e_g;
-  // kCholeskyFactoredDamping: lower Cholesky factors of A + pi sqrt(eps) I, G + sqrt(eps)/pi I.
-  // kLowRankFactoredDamping: l_g as above; the A side as (A + pi sqrt(eps) I)^-1 ~
-  // diag(d_inv) - w w^T (w: in_with_bias x rank), see InverseMethod.
-  Eigen::MatrixXf l_a, l_g;
+  // Factored methods: g_inv = (G + sqrt(eps)/pi I)^-1, dense and symmetric (out x out), so the G
+  // side of an update is one GEMM. kCholeskyFactoredDamping: l_a = lower Cholesky factor of
+  // A + pi sqrt(eps) I. kLowRankFactoredDamping: the A side as (A + pi sqrt(eps) I)^-1 ~
+  // diag(d_inv) - w w^T (w: in_with_bias x rank), see InverseMethod; `basis` is the orthonormal
+  // Ritz basis (in_with_bias x sketch width) the range finder ended in, the start of the next
+  // refresh when LowRankOptions::warm_start.
+  Eigen::MatrixXf l_a, g_inv;
   Eigen::VectorXf d_inv;
   Eigen::MatrixXf w;
+  Eigen::MatrixXf basis;
   float pi = 1.0F;
 
   // Computes from symmetric factors a, g (full storage). Returns false with *failure set if the
-  // solver fails or the result is not finite. `low_rank` is used by kLowRankFactoredDamping only.
+  // solver fails or the result is not finite. `low_rank` is used by kLowRankFactoredDamping only;
+  // so is `warm_basis` (the previous refresh's `basis`, nullptr or ignored when its shape does not
+  // fit or low_rank.warm_start is off).
   [[nodiscard]] bool compute(InverseMethod m, const Eigen::MatrixXf& a, const Eigen::MatrixXf& g, float eps,
-                             std::string* failure, const LowRankOptions& low_rank = {});
+                             std::string* failure, const LowRankOptions& low_rank = {},
+                             const Eigen::MatrixXf* warm_basis = nullptr);
 
   // out = preconditioned gradient (column-major, same shape as grad). `work` is caller-owned
   // scratch. The factored methods split their work into two fixed halves (rows for the A side,
@@ -39,7 +46,8 @@ struct LayerPreconditioner {
              bool parallel = false) const;
 
   void save(ByteWriter& out) const;
-  // Reads a record for a layer with factor dimensions (dim_a, dim_g); throws kBadInput.
+  // Reads a record for a layer with factor dimensions (dim_a, dim_g); throws kBadInput and leaves
+  // *this unchanged on failure.
   void load(ByteReader& in, int dim_a, int dim_g);
 };
 
@@ -53,19 +61,31 @@ struct PreconditionerSet {
   std::string failure;  // first layer that failed and why, when !ok
 };
 
-// Computes every layer from the given factors (same order as `methods`). Deterministic: the
-// inline and the background refresh both call this and produce bit-identical results.
+// Computes every layer from the given factors (same order as `methods`). `warm_bases`: empty, or
+// one entry per layer (nullptr = none), see LayerPreconditioner::compute. Deterministic: the
+// inline and the background refresh both call this with the same inputs and produce
+// bit-identical results.
 [[nodiscard]] PreconditionerSet compute_preconditioners(const std::vector<const Eigen::MatrixXf*>& a,
                                                         const std::vector<const Eigen::MatrixXf*>& g,
                                                         const std::vector<InverseMethod>& methods,
                                                         const std::vector<std::string>& names, float eps,
-                                                        const LowRankOptions& low_rank = {});
+                                                        const LowRankOptions& low_rank = {},
+                                                        const std::vector<const Eigen::MatrixXf*>& warm_bases = {});
 
 // The A side of kLowRankFactoredDamping: from a symmetric a (full storage) and shift > 0, the
 // approximation (a + shift I)^-1 ~ diag(d_inv) - w w^T of rank min(options.rank, sketch width).
-// Deterministic (the sketch comes from options.seed). Returns false if a solver fails or the
-// result is not finite.
+// Cold start: a Gaussian sketch from options.seed and options.power_iterations subspace
+// iterations (power_iterations + 2 products a x sketch). Warm start (warm_basis of shape
+// a.rows() x sketch width, used only when options.warm_start): one subspace iteration from that
+// basis (2 products). If basis_out is given it receives the final orthonormal Ritz basis (same
+// shape), descending Ritz values. Deterministic. Returns false if a solver fails or the result is
+// not finite.
 [[nodiscard]] bool low_rank_damped_inverse(const Eigen::MatrixXf& a, float shift, const LowRankOptions& options,
-                                           Eigen::VectorXf& d_inv, Eigen::MatrixXf& w);
+                                           Eigen::VectorXf& d_inv, Eigen::MatrixXf& w,
+                                           const Eigen::MatrixXf* warm_basis = nullptr,
+                                           Eigen::MatrixXf* basis_out = nullptr);
+
+// The sketch width options.rank + options.oversampling clamped to [1, n].
+[[nodiscard]] Eigen::Index low_rank_sketch_width(Eigen::Index n, const LowRankOptions& options);
 
 }  // namespace xacktr::kfac

@@ -26,6 +26,9 @@ struct RefreshJob {
   std::vector<std::string> names;
   float damping = 0.0F;
   LowRankOptions low_rank;
+  // Per layer: the installed preconditioner's low-rank basis when the job was made (empty = none),
+  // the warm start of kLowRankFactoredDamping layers.
+  std::vector<Eigen::MatrixXf> warm_bases;
   std::int64_t consume_at_update = 0;
   PreconditionerSet result;  // filled by run()
 
