@@ -11,6 +11,7 @@
 #include "xacktr/core/error.h"
 #include "xacktr/core/log.h"
 #include "xacktr/metrics/exporter.h"
+#include "xacktr/nn/build_info.h"
 #include "xacktr/runtime/actor_pool.h"
 #include "xacktr/runtime/plot.h"
 #include "xacktr/runtime/trainer.h"
@@ -68,6 +69,13 @@ void run_train(const TrainArgs& a) {
               config.num_envs, config.rollout_steps, std::to_string(config.total_frames).c_str(),
               config.expert_path.empty() ? "none" : config.expert_path.c_str(),
               std::string(nn::to_string(config.expert_advantage)).c_str(), config.out_dir.string().c_str());
+  std::printf("nn kernels: %s\n", nn::simd_instruction_sets().c_str());
+  std::fflush(stdout);
+  if (nn::native_build_would_be_faster()) {
+    log_info(
+        "this is a portable build and this CPU has AVX2 + FMA: the release-native preset "
+        "(cmake --preset release-native) trains about 2x faster here (docs/BENCHMARKS.md)");
+  }
   // Metrics leave the process over DDS (docs/metrics.md); publishing never blocks training.
   std::unique_ptr<metrics::Exporter> exporter;
   runtime::TrainerHooks hooks;

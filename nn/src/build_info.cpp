@@ -1,0 +1,19 @@
+#include "xacktr/nn/build_info.h"
+
+#include <Eigen/Core>
+
+namespace xacktr::nn {
+
+std::string simd_instruction_sets() { return Eigen::SimdInstructionSetsInUse(); }
+
+bool native_build_would_be_faster() {
+#if defined(__AVX2__) && defined(__FMA__)
+  return false;
+#elif defined(__x86_64__) && defined(__GNUC__)
+  return __builtin_cpu_supports("avx2") != 0 && __builtin_cpu_supports("fma") != 0;
+#else
+  return false;
+#endif
+}
+
+}  // namespace xacktr::nn
