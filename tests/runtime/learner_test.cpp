@@ -15,11 +15,13 @@
 namespace xacktr::runtime {
 namespace {
 
-// The paper's conv stack on 4x36x36 observations (as the trainer tests), fc 32, 4 actions.
-nn::Architecture small_paper_arch() {
+// Three convs like the paper's, small enough for the TSan run: 4x20x20 -> 9x9 -> 7x7 -> 6x6, fc 32,
+// 4 actions.
+nn::Architecture small_arch() {
   nn::Architecture a = nn::Architecture::paper(4);
-  a.in_height = 36;
-  a.in_width = 36;
+  a.in_height = 20;
+  a.in_width = 20;
+  a.convs = {{8, 4, 2}, {16, 3, 1}, {16, 2, 1}};
   a.fc_units = 32;
   return a;
 }
@@ -74,7 +76,7 @@ double relative_difference(const Eigen::MatrixXf& a, const Eigen::MatrixXf& b) {
 }
 
 TEST(Learner, StatisticsSubsetIsGatheredFromTheRolloutForwardWithTheSameRngStream) {
-  const nn::Architecture arch = small_paper_arch();
+  const nn::Architecture arch = small_arch();
   TrainConfig config;
   config.num_envs = 4;
   config.rollout_steps = 6;  // 24 samples, 6 of them in the statistics
@@ -82,8 +84,7 @@ TEST(Learner, StatisticsSubsetIsGatheredFromTheRolloutForwardWithTheSameRngStrea
   config.expert_coef = 0.0F;
   config.expert_batch = 4;
   config.kfac.stats_sample_fraction = 0.25F;
-  config.kfac.cold_iterations = 2;
-  config.kfac.compute_threads = 1;
+  config.kfac.compute_threads = 1;  // cold_iterations stays 10: no preconditioner in 3 updates
   const std::uint64_t seed = 77;
 
   nn::Network init(arch);
