@@ -62,14 +62,16 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
     velocity_.push_back(Eigen::MatrixXf::Zero(shape.out, shape.in_with_bias));
     update_scratch_.emplace_back(shape.out, shape.in_with_bias);
   }
-  // Two statistics groups of about equal cost (per example: used A rows x in^2 + rows x out^2),
+  // Two statistics groups of about equal cost (per example: used A rows x in^2 + rows x out^2,
+  // each times 1 + 128 / width: a rank update of a narrow factor does less per multiply-add,
+  // e.g. conv1's 257-wide A costs 1.7x the fc's 3137-wide one per term, `kfac_bench --layers`),
   // largest layer first into the lighter group. Depends on the shapes and config only.
   std::vector<double> cost(layers_.size());
+  auto syrk_cost = [](double rows, double width) { return rows * width * width * (1.0 + 128.0 / width); };
   for (std::size_t i = 0; i < layers_.size(); ++i) {
     const LayerShape& s = layers_[i];
     const double stride = s.kind == LayerKind::kConv ? config_.stats_conv_location_stride : 1;
-    cost[i] = s.spatial_locations / stride * s.in_with_bias * static_cast<double>(s.in_with_bias) +
-              s.spatial_locations * s.out * static_cast<double>(s.out);
+    cost[i] = syrk_cost(s.spatial_locations / stride, s.in_with_bias) + syrk_cost(s.spatial_locations, s.out);
   }
   std::vector<std::size_t> order(layers_.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;

@@ -147,7 +147,7 @@ float trace_norm_ratio(const Eigen::MatrixXf& a, const Eigen::MatrixXf& g) {
 
 bool LayerPreconditioner::compute(InverseMethod m, const Eigen::MatrixXf& a, const Eigen::MatrixXf& g, float eps,
                                   std::string* failure, const LowRankOptions& low_rank,
-                                  const Eigen::MatrixXf* warm_basis) {
+                                  const Eigen::MatrixXf* warm_basis, const LayerPreconditioner* same_a) {
   method = m;
   damping = eps;
   q_a.resize(0, 0);
@@ -161,7 +161,10 @@ bool LayerPreconditioner::compute(InverseMethod m, const Eigen::MatrixXf& a, con
   basis.resize(0, 0);
   pi = 1.0F;
   if (m == InverseMethod::kEigenExactDamping) {
-    if (!eigen_decompose(a, q_a, e_a)) {
+    if (same_a != nullptr && same_a->method == InverseMethod::kEigenExactDamping && same_a->q_a.rows() == a.rows()) {
+      q_a = same_a->q_a;
+      e_a = same_a->e_a;
+    } else if (!eigen_decompose(a, q_a, e_a)) {
       *failure = "eigendecomposition of A failed or is not finite";
       return false;
     }
@@ -333,7 +336,16 @@ PreconditionerSet compute_preconditioners(const std::vector<const Eigen::MatrixX
   for (std::size_t i = 0; i < methods.size(); ++i) {
     std::string failure;
     const Eigen::MatrixXf* warm = i < warm_bases.size() ? warm_bases[i] : nullptr;
-    if (!set.layers[i].compute(methods[i], *a[i], *g[i], eps, &failure, low_rank, warm)) {
+    // Layers fed by the same inputs (the policy and value heads both read the fc output) have
+    // bitwise-equal A factors: decompose them once.
+    const LayerPreconditioner* same_a = nullptr;
+    for (std::size_t k = 0; k < i && same_a == nullptr; ++k) {
+      if (methods[k] == InverseMethod::kEigenExactDamping && methods[i] == InverseMethod::kEigenExactDamping &&
+          a[k]->rows() == a[i]->rows() && *a[k] == *a[i]) {
+        same_a = &set.layers[k];
+      }
+    }
+    if (!set.layers[i].compute(methods[i], *a[i], *g[i], eps, &failure, low_rank, warm, same_a)) {
       set.failure = "layer '" + names[i] + "': " + failure;
       set.layers.clear();
       return set;

@@ -8,6 +8,7 @@
 
 #include "kfac_test_util.h"
 #include "xacktr/kfac/kfac_optimizer.h"
+#include "xacktr/kfac/preconditioner.h"
 
 namespace xacktr::kfac {
 namespace {
@@ -152,6 +153,38 @@ void check_update_rule(float kl_clip, bool expect_clipped) {
     EXPECT_LT((w - expected).cwiseAbs().maxCoeff(), 1e-5F);
   }
   EXPECT_GT((w - w0).norm(), 0.0F);
+}
+
+// Exact-damping layers with bitwise-equal A factors (the policy and value heads) share one
+// eigendecomposition; every layer's preconditioner equals the one computed on its own.
+TEST(KfacPreconditioners, LayersWithEqualAFactorsShareTheirEigenbasisWithIdenticalResults) {
+  Rng rng(21);
+  auto cov = [&](Eigen::Index rows, Eigen::Index n) {
+    const RowMatrixXf x = random_rows(rng, rows, n);
+    Eigen::MatrixXf m;
+    batch_covariance(x, 1.0F / static_cast<float>(rows), m);
+    return m;
+  };
+  const Eigen::MatrixXf a1 = cov(40, 9), a2 = cov(40, 9), g1 = cov(30, 4), g2 = cov(30, 1), g3 = cov(30, 4);
+  const std::vector<const Eigen::MatrixXf*> as = {&a1, &a1, &a2};
+  const std::vector<const Eigen::MatrixXf*> gs = {&g1, &g2, &g3};
+  const std::vector<InverseMethod> methods(3, InverseMethod::kEigenExactDamping);
+  const PreconditionerSet set = compute_preconditioners(as, gs, methods, {"policy", "value", "other"}, 0.01F);
+  ASSERT_TRUE(set.ok) << set.failure;
+  for (std::size_t i = 0; i < 3; ++i) {
+    LayerPreconditioner alone;
+    std::string failure;
+    ASSERT_TRUE(alone.compute(InverseMethod::kEigenExactDamping, *as[i], *gs[i], 0.01F, &failure)) << failure;
+    EXPECT_TRUE(set.layers[i].q_a == alone.q_a) << i;
+    EXPECT_TRUE(set.layers[i].e_a == alone.e_a) << i;
+    EXPECT_TRUE(set.layers[i].q_g == alone.q_g) << i;
+    const Eigen::MatrixXf grad = random_rows(rng, gs[i]->rows(), 9);
+    Eigen::MatrixXf p_set, p_alone, work;
+    set.layers[i].apply(grad, p_set, work);
+    alone.apply(grad, p_alone, work);
+    EXPECT_TRUE(p_set == p_alone) << i;
+  }
+  EXPECT_FALSE(set.layers[2].q_a == set.layers[0].q_a);
 }
 
 TEST(KfacUpdate, KlClipScaleMatchesTheFormulaWhenClipping) { check_update_rule(1e-6F, true); }

@@ -33,10 +33,11 @@ struct LayerPreconditioner {
   // Computes from symmetric factors a, g (full storage). Returns false with *failure set if the
   // solver fails or the result is not finite. `low_rank` is used by kLowRankFactoredDamping only;
   // so is `warm_basis` (the previous refresh's `basis`, nullptr or ignored when its shape does not
-  // fit or low_rank.warm_start is off).
+  // fit or low_rank.warm_start is off). `same_a`: a kEigenExactDamping preconditioner computed
+  // from a bitwise-equal A, whose eigenbasis is reused instead of decomposing a again.
   [[nodiscard]] bool compute(InverseMethod m, const Eigen::MatrixXf& a, const Eigen::MatrixXf& g, float eps,
                              std::string* failure, const LowRankOptions& low_rank = {},
-                             const Eigen::MatrixXf* warm_basis = nullptr);
+                             const Eigen::MatrixXf* warm_basis = nullptr, const LayerPreconditioner* same_a = nullptr);
 
   // out = preconditioned gradient (column-major, same shape as grad). `work` is caller-owned
   // scratch. The factored methods split their work into two fixed halves (rows for the A side,
@@ -62,7 +63,9 @@ struct PreconditionerSet {
 };
 
 // Computes every layer from the given factors (same order as `methods`). `warm_bases`: empty, or
-// one entry per layer (nullptr = none), see LayerPreconditioner::compute. Deterministic: the
+// one entry per layer (nullptr = none), see LayerPreconditioner::compute. An exact-damping layer
+// whose A equals an earlier exact-damping layer's bit for bit reuses its eigenbasis (identical
+// results, one decomposition). Deterministic: the
 // inline and the background refresh both call this with the same inputs and produce
 // bit-identical results.
 [[nodiscard]] PreconditionerSet compute_preconditioners(const std::vector<const Eigen::MatrixXf*>& a,
