@@ -400,7 +400,7 @@ int run_learner(int updates, int warmup, int threads, const KfacConfig& kfac) {
   };
   std::printf("\nper update, wall seconds (mean)                   K-FAC       SGD    ratio\n");
   print_row("forward (rollout)", mean(kf.forward), mean(sgd.forward));
-  print_row("sampled-Fisher pass (subset fwd + bwd)", mean(kf.fisher), 0.0);
+  print_row("sampled-Fisher pass (subset gather + bwd)", mean(kf.fisher), 0.0);
   print_row("statistics (all layers)", mean(kf.statistics), 0.0);
   print_row("A2C loss + backward", mean(kf.backward), mean(sgd.backward));
   print_row("optimizer step (K-FAC: + refresh waits)", mean(kf.step), mean(sgd.step));
