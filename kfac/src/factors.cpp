@@ -20,6 +20,21 @@ void batch_covariance(const Eigen::Ref<const RowMatrixXf>& rows, float scale, Ei
   }
 }
 
+void mirror_lower(Eigen::MatrixXf& m) {
+  // 64 x 64 tiles: the strided writes of the transpose stay within a few cache lines' worth.
+  constexpr Eigen::Index kTile = 64;
+  const Eigen::Index n = m.rows();
+  for (Eigen::Index jb = 0; jb < n; jb += kTile) {
+    for (Eigen::Index ib = jb; ib < n; ib += kTile) {
+      const Eigen::Index j_end = std::min(jb + kTile, n);
+      const Eigen::Index i_end = std::min(ib + kTile, n);
+      for (Eigen::Index j = jb; j < j_end; ++j) {
+        for (Eigen::Index i = std::max(ib, j + 1); i < i_end; ++i) m(j, i) = m(i, j);
+      }
+    }
+  }
+}
+
 KroneckerFactors::KroneckerFactors(const LayerShape& shape)
     : a_(Eigen::MatrixXf::Zero(shape.in_with_bias, shape.in_with_bias)),
       g_(Eigen::MatrixXf::Zero(shape.out, shape.out)) {}

@@ -200,18 +200,26 @@ bool KfacOptimizer::is_request_point(std::int64_t u) const {
 }
 
 PreconditionerSet KfacOptimizer::compute_from_current() const {
-  // The same computation as a scheduled job, inline (full symmetric copies of the factors).
+  // The same computation as a scheduled job, inline.
   auto job = make_job(update_count_);
   job->run();
-  return std::move(job->result);
+  PreconditionerSet result = std::move(job->result);
+  spare_job_ = std::move(job);
+  return result;
 }
 
 std::unique_ptr<RefreshJob> KfacOptimizer::make_job(std::int64_t consume_at) const {
-  auto job = std::make_unique<RefreshJob>();
-  for (const auto& f : factors_) {
-    job->a.push_back(f.a());
-    job->g.push_back(f.g());
+  // Plain copies of the stored lower triangles into the previous job's buffers (same shapes:
+  // no allocation, no page faults); the job mirrors them on its own thread.
+  std::unique_ptr<RefreshJob> job = spare_job_ ? std::move(spare_job_) : std::make_unique<RefreshJob>();
+  job->a.resize(factors_.size());
+  job->g.resize(factors_.size());
+  for (std::size_t i = 0; i < factors_.size(); ++i) {
+    job->a[i] = factors_[i].a_lower();
+    job->g[i] = factors_[i].g_lower();
   }
+  job->warm_bases.clear();
+  job->result = PreconditionerSet{};
   job->methods = methods_;
   job->names = names_;
   job->damping = config_.damping;
@@ -239,6 +247,7 @@ void KfacOptimizer::settle_pending() const {
     auto job = worker_->take();
     pending_->result = std::make_unique<PreconditionerSet>(std::move(job->result));
     pending_->in_flight = false;
+    spare_job_ = std::move(job);
   }
 }
 
@@ -267,6 +276,7 @@ void KfacOptimizer::process_schedule(UpdateReport& report) {
         timed = true;
         job->run();
         next->result = std::make_unique<PreconditionerSet>(std::move(job->result));
+        spare_job_ = std::move(job);
       }
       pending_ = std::move(next);
     }

@@ -2,6 +2,8 @@
 
 #include <utility>
 
+#include "xacktr/kfac/factors.h"
+
 namespace xacktr::kfac {
 
 void RefreshJob::run() {
@@ -9,6 +11,8 @@ void RefreshJob::run() {
   std::vector<const Eigen::MatrixXf*> pg;
   std::vector<const Eigen::MatrixXf*> pw;
   for (std::size_t i = 0; i < a.size(); ++i) {
+    mirror_lower(a[i]);
+    mirror_lower(g[i]);
     pa.push_back(&a[i]);
     pg.push_back(&g[i]);
     pw.push_back(i < warm_bases.size() && warm_bases[i].size() > 0 ? &warm_bases[i] : nullptr);

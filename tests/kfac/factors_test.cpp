@@ -347,5 +347,18 @@ TEST(KfacFactors, ShapeMistakesAreInvalidArguments) {
   EXPECT_THROW(bad.validate(), Error);
 }
 
+// mirror_lower turns a stored lower triangle into the full symmetric matrix, for sizes around
+// and across its 64-wide tiles; the lower triangle itself is left as it was.
+TEST(KfacFactors, MirrorLowerEqualsTheSelfadjointView) {
+  Rng rng(17);
+  for (const Eigen::Index n : {1, 2, 63, 64, 65, 130, 257}) {
+    Eigen::MatrixXf m(n, n);
+    for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(rng.normal());
+    const Eigen::MatrixXf expected = m.selfadjointView<Eigen::Lower>();
+    mirror_lower(m);
+    EXPECT_TRUE(m == expected) << n;
+  }
+}
+
 }  // namespace
 }  // namespace xacktr::kfac

@@ -41,6 +41,9 @@ class KroneckerFactors {
   // The factors as full symmetric matrices (mirrored from the stored lower triangles: a copy).
   [[nodiscard]] Eigen::MatrixXf a() const { return a_.selfadjointView<Eigen::Lower>(); }
   [[nodiscard]] Eigen::MatrixXf g() const { return g_.selfadjointView<Eigen::Lower>(); }
+  // The stored matrices: only their lower triangles are meaningful (no copy; see mirror_lower).
+  [[nodiscard]] const Eigen::MatrixXf& a_lower() const noexcept { return a_; }
+  [[nodiscard]] const Eigen::MatrixXf& g_lower() const noexcept { return g_; }
   [[nodiscard]] std::int64_t batches() const noexcept { return batches_; }
 
   void save(ByteWriter& out) const;
@@ -53,6 +56,10 @@ class KroneckerFactors {
   Eigen::MatrixXf g_;
   std::int64_t batches_ = 0;
 };
+
+// Overwrites the strict upper triangle of the square m with the transpose of its lower one, in
+// place: the full symmetric matrix a_lower() / g_lower() stand for.
+void mirror_lower(Eigen::MatrixXf& m);
 
 // Batch covariance scale * rows^T rows into `out` (symmetric, full storage).
 void batch_covariance(const Eigen::Ref<const RowMatrixXf>& rows, float scale, Eigen::MatrixXf& out);

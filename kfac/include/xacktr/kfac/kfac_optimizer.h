@@ -142,6 +142,8 @@ class KfacOptimizer {
   std::int64_t kfac_steps_ = 0;  // committed K-FAC (not cold) updates
   std::unique_ptr<PreconditionerSet> active_;
   mutable std::unique_ptr<Pending> pending_;  // mutable: save_state settles an in-flight job
+  // The last finished job, its buffers reused by the next make_job (learner thread only).
+  mutable std::unique_ptr<RefreshJob> spare_job_;
   std::unique_ptr<RefreshWorker> worker_;
   // Scratch (no state): reused buffers for statistics and preconditioning.
   std::vector<int> stats_group_;                // statistics group (0 or 1) of each layer

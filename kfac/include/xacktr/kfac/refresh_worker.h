@@ -20,6 +20,9 @@
 namespace xacktr::kfac {
 
 // A snapshot of all layers' factors and, once run, the preconditioners computed from it.
+// a, g hold the factors' stored matrices (lower triangles meaningful); run() mirrors them into
+// full symmetric form on the thread that runs the job, so making a job costs the learner a plain
+// copy into buffers recycled from the previous job.
 struct RefreshJob {
   std::vector<Eigen::MatrixXf> a, g;
   std::vector<InverseMethod> methods;
