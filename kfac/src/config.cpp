@@ -34,6 +34,8 @@ void KfacConfig::validate() const {
   require(refresh_lag_updates >= 0 && refresh_lag_updates <= refresh_interval_updates,
           "refresh_lag_updates must be in [0, refresh_interval_updates], got " + std::to_string(refresh_lag_updates));
   require(eigen_max_dim >= 0, "eigen_max_dim must be >= 0, got " + std::to_string(eigen_max_dim));
+  require(refresh_thread_nice >= 0 && refresh_thread_nice <= 19,
+          "refresh_thread_nice must be in [0, 19], got " + std::to_string(refresh_thread_nice));
   require(low_rank_a_rank >= 0, "low_rank_a_rank must be >= 0, got " + std::to_string(low_rank_a_rank));
   require(low_rank_oversampling >= 0,
           "low_rank_oversampling must be >= 0, got " + std::to_string(low_rank_oversampling));

@@ -101,7 +101,8 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
     apply_group_[i] = g;
     apply_load[g] += apply_cost[i];
   }
-  if (config_.background_refresh && config_.refresh_lag_updates > 0) worker_ = std::make_unique<RefreshWorker>();
+  if (config_.background_refresh && config_.refresh_lag_updates > 0)
+    worker_ = std::make_unique<RefreshWorker>(config_.refresh_thread_nice);
 }
 
 KfacOptimizer::~KfacOptimizer() = default;

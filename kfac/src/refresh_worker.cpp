@@ -1,6 +1,15 @@
 #include "xacktr/kfac/refresh_worker.h"
 
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <string>
 #include <utility>
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include "xacktr/core/log.h"
 
 #include "xacktr/kfac/factors.h"
 
@@ -20,7 +29,39 @@ void RefreshJob::run() {
   result = compute_preconditioners(pa, pg, methods, names, damping, low_rank, pw);
 }
 
-RefreshWorker::RefreshWorker() : thread_([this] { run(); }) {}
+RefreshWorker::RefreshWorker(int nice_offset) : nice_offset_(nice_offset), thread_([this] { run(); }) {
+  std::unique_lock lock(mutex_);
+  cv_.wait(lock, [this] { return started_; });
+}
+
+int RefreshWorker::applied_nice_offset() const {
+  const std::lock_guard lock(mutex_);
+  return applied_nice_offset_;
+}
+
+// Runs on the worker thread: PRIO_PROCESS with a thread id sets that thread's nice on Linux.
+void RefreshWorker::lower_priority() {
+  int applied = 0;
+#if defined(__linux__)
+  if (nice_offset_ > 0) {
+    const auto tid = static_cast<id_t>(gettid());
+    errno = 0;
+    const int base = getpriority(PRIO_PROCESS, tid);
+    if (errno == 0) {
+      const int target = std::min(19, base + nice_offset_);
+      if (target > base && setpriority(PRIO_PROCESS, tid, target) == 0) {
+        applied = target - base;
+      } else if (target > base) {
+        log_warn("kfac: could not lower the refresh thread's priority (" + std::string(std::strerror(errno)) +
+                 "); it runs at the learner's");
+      }
+    }
+  }
+#endif
+  const std::lock_guard lock(mutex_);
+  applied_nice_offset_ = applied;
+  started_ = true;
+}
 
 RefreshWorker::~RefreshWorker() {
   {
@@ -54,6 +95,8 @@ bool RefreshWorker::busy() const {
 }
 
 void RefreshWorker::run() {
+  lower_priority();
+  cv_.notify_all();
   std::unique_lock lock(mutex_);
   for (;;) {
     cv_.wait(lock, [this] { return stop_ || (job_ != nullptr && !done_); });

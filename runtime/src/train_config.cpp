@@ -142,6 +142,8 @@ TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) 
             f.refresh_lag_updates = vv.get<int>();
           else if (kk == "background_refresh")
             f.background_refresh = vv.get<bool>();
+          else if (kk == "refresh_thread_nice")
+            f.refresh_thread_nice = vv.get<int>();
           else if (kk == "eigen_max_dim")
             f.eigen_max_dim = vv.get<int>();
           else if (kk == "lr_decay_updates")
@@ -243,6 +245,7 @@ std::string train_config_json(const TrainConfig& c) {
                {"refresh_interval_updates", f.refresh_interval_updates},
                {"refresh_lag_updates", f.refresh_lag_updates},
                {"background_refresh", f.background_refresh},
+               {"refresh_thread_nice", f.refresh_thread_nice},
                {"eigen_max_dim", f.eigen_max_dim},
                {"lr_decay_updates", f.lr_decay_updates},
                {"stats_sample_fraction", f.stats_sample_fraction},

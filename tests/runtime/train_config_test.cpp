@@ -59,6 +59,7 @@ TEST(TrainConfig, JsonRoundTripKeepsEveryField) {
   c.kfac.low_rank_oversampling = 16;
   c.kfac.low_rank_power_iterations = 2;
   c.kfac.low_rank_warm_start = false;
+  c.kfac.refresh_thread_nice = 3;
   c.preprocess.noop_max = 30;
   c.clip_rewards = true;
   const auto path = write_temp(train_config_json(c));
@@ -74,6 +75,7 @@ TEST(TrainConfig, JsonRoundTripKeepsEveryField) {
   EXPECT_EQ(back.kfac.low_rank_oversampling, 16);
   EXPECT_EQ(back.kfac.low_rank_power_iterations, 2);
   EXPECT_FALSE(back.kfac.low_rank_warm_start);
+  EXPECT_EQ(back.kfac.refresh_thread_nice, 3);
   EXPECT_EQ(back.preprocess.noop_max, 30);
   EXPECT_TRUE(back.clip_rewards);
   EXPECT_EQ(train_config_json(back), train_config_json(c));

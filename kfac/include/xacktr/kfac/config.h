@@ -91,6 +91,13 @@ struct KfacConfig {
   int refresh_lag_updates = 10;
   // Compute lagged refreshes on a background thread (results are bit-identical either way).
   bool background_refresh = true;
+  // The background refresh thread runs this many nice levels below the learner (Linux
+  // setpriority on the thread; capped at 19; 0 = the same priority). Default 10: on a box whose
+  // cores the learner keeps busy, the refresh then runs in the learner's serial gaps instead of
+  // slowing its parallel phases (docs/kfac.md, "Refresh thread priority"). On a box loaded by
+  // other processes a niced refresh can finish late; the learner then waits for it at its
+  // consumption update (UpdateReport::refresh_wait_seconds): use 0 there.
+  int refresh_thread_nice = 10;
   // Layers whose larger Kronecker factor has dimension <= this use kEigenExactDamping, larger
   // ones kCholeskyFactoredDamping. Default 1024: only the 3137-input fc layer of the paper's net
   // is factored. Use a huge value for exact damping everywhere, 0 for factored everywhere.

@@ -43,7 +43,9 @@ struct RefreshJob {
 // take() waits for (handed over under mutex_).
 class RefreshWorker {
  public:
-  RefreshWorker();
+  // nice_offset in [0, 19]: the worker thread lowers its own priority by that many nice levels
+  // (capped at 19) before it takes any job; the constructor returns once it has tried.
+  explicit RefreshWorker(int nice_offset = 0);
   ~RefreshWorker();
   RefreshWorker(const RefreshWorker&) = delete;
   RefreshWorker& operator=(const RefreshWorker&) = delete;
@@ -53,15 +55,21 @@ class RefreshWorker {
   // Blocks until the job in flight is done and returns it; nullptr if none was submitted.
   [[nodiscard]] std::unique_ptr<RefreshJob> take();
   [[nodiscard]] bool busy() const;
+  // Nice levels the worker thread actually runs below its creator (0 where unsupported).
+  [[nodiscard]] int applied_nice_offset() const;
 
  private:
   void run();
+  void lower_priority();
 
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::unique_ptr<RefreshJob> job_;  // guarded by mutex_ (contents: owned by the worker until done_)
   bool done_ = false;                // guarded by mutex_
   bool stop_ = false;                // guarded by mutex_
+  bool started_ = false;             // guarded by mutex_: the thread has set its priority
+  int nice_offset_ = 0;              // requested; read by the thread before it signals started_
+  int applied_nice_offset_ = 0;      // guarded by mutex_ (written once before started_)
   std::thread thread_;
 };
 
