@@ -1,14 +1,18 @@
 #!/usr/bin/env bash
-# The main job: installs what is missing, builds Release, then runs a short expert-augmented
-# ACKTR training on the very-sparse maze: the automatic expert writes 66 demonstrations, training
-# shows progress on the terminal, and the run ends with an evaluation and a plot.
-# Environment: XACKTR_DEMO_FRAMES (default 60k raw frames, a few minutes on 2 cores).
+# The main job: installs what is missing, builds Release tuned for this machine (the
+# release-native preset: -march=native, about 2x faster training than the portable build on an
+# AVX2 CPU, docs/BENCHMARKS.md), then runs a short expert-augmented ACKTR training on the
+# very-sparse maze: the automatic expert writes 66 demonstrations, training shows progress on the
+# terminal, and the run ends with an evaluation and a plot.
+# Environment: XACKTR_DEMO_FRAMES (default 60k raw frames, a few minutes on 2 cores),
+# XACKTR_DEMO_PRESET (default release-native; release = the portable build the tests use).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
-cmake --preset release >/dev/null
-cmake --build --preset release -j "$(nproc)"
-xacktr=./build/release/apps/xacktr/xacktr
+preset=${XACKTR_DEMO_PRESET:-release-native}
+cmake --preset "$preset" >/dev/null
+cmake --build --preset "$preset" -j "$(nproc)"
+xacktr=./build/$preset/apps/xacktr/xacktr
 run=runs/demo-very-sparse
 frames=${XACKTR_DEMO_FRAMES:-60k}
 mkdir -p "$run"
