@@ -66,6 +66,15 @@ Eigen::MatrixXf synthetic_g(xacktr::Rng& rng, Eigen::Index out, Eigen::Index sam
   return g;
 }
 
+// ||x - y|| / ||y|| and the cosine of x and y (as flat vectors), in double.
+double rel(const Eigen::MatrixXf& x, const Eigen::MatrixXf& y) {
+  return static_cast<double>((x - y).norm()) / static_cast<double>(y.norm());
+}
+
+double cosine(const Eigen::MatrixXf& x, const Eigen::MatrixXf& y) {
+  return x.cast<double>().cwiseProduct(y.cast<double>()).sum() / (x.cast<double>().norm() * y.cast<double>().norm());
+}
+
 // The K-FAC state inside a TRUN checkpoint starts with u32 version, u32 layer count 6 and the
 // conv1 shape record {u8 1, i32 257, i32 32, i32 400}; the fc layer is the fourth.
 bool live_fc_factors(const std::string& path, Eigen::MatrixXf& a, Eigen::MatrixXf& g) {
@@ -176,13 +185,6 @@ void compare_warm(const Eigen::MatrixXf& a_previous, const Eigen::MatrixXf& a, c
     Eigen::MatrixXf q_iid, q_fisher;
     p.apply(iid, q_iid, work);
     p.apply(fisher, q_fisher, work);
-    auto rel = [](const Eigen::MatrixXf& x, const Eigen::MatrixXf& y) {
-      return static_cast<double>((x - y).norm()) / static_cast<double>(y.norm());
-    };
-    auto cosine = [](const Eigen::MatrixXf& x, const Eigen::MatrixXf& y) {
-      return x.cast<double>().cwiseProduct(y.cast<double>()).sum() /
-             (x.cast<double>().norm() * y.cast<double>().norm());
-    };
     std::printf("%-26s | %9.3f | %8.4f %8.5f | %8.4f %8.5f\n", what, seconds, rel(q_iid, p_iid), cosine(q_iid, p_iid),
                 rel(q_fisher, p_fisher), cosine(q_fisher, p_fisher));
   };
@@ -237,13 +239,6 @@ void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& 
       approx.apply(iid, q_iid, work);
       const double apply = thread_seconds() - t0;
       approx.apply(fisher, q_fisher, work);
-      auto rel = [](const Eigen::MatrixXf& x, const Eigen::MatrixXf& y) {
-        return static_cast<double>((x - y).norm()) / static_cast<double>(y.norm());
-      };
-      auto cosine = [](const Eigen::MatrixXf& x, const Eigen::MatrixXf& y) {
-        return x.cast<double>().cwiseProduct(y.cast<double>()).sum() /
-               (x.cast<double>().norm() * y.cast<double>().norm());
-      };
       std::printf("%-5d %-5d | %9.3f %9.4f | %8.4f %8.5f | %8.4f %8.5f\n", rank, iters, refresh, apply,
                   rel(q_iid, p_iid), cosine(q_iid, p_iid), rel(q_fisher, p_fisher), cosine(q_fisher, p_fisher));
     }
