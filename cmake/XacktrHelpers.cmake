@@ -10,6 +10,11 @@ function(xacktr_configure_toolchain_flags)
   endif()
   if(XACKTR_NATIVE)
     add_compile_options(-march=native)
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      # GCC 12 false positive inside its own avx512fintrin.h (`__Y = __Y` of the _mm512_undefined_*
+      # helpers), reached through Eigen's AVX-512 reductions: thousands of lines per build.
+      add_compile_options(-Wno-maybe-uninitialized)
+    endif()
   endif()
   if(XACKTR_SANITIZER STREQUAL "address")
     add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 preset=${XACKTR_DEMO_PRESET:-release-native}
 cmake --preset "$preset" >/dev/null
-cmake --build --preset "$preset" -j "$(nproc)"
+cmake --build --preset "$preset" -j "$(nproc)" --target xacktr
 xacktr=./build/$preset/apps/xacktr/xacktr
 run=runs/demo-very-sparse
 frames=${XACKTR_DEMO_FRAMES:-60k}
