@@ -42,6 +42,23 @@ double dot(const float* px, const float* py, Eigen::Index n) {
   return ((lane[0] + lane[4]) + (lane[2] + lane[6])) + ((lane[1] + lane[5]) + (lane[3] + lane[7]));
 }
 
+// Greedy split of items into two groups of about equal total cost: largest first into the
+// lighter group (ties by index). Items with a negative cost get group -1. Depends on the costs only.
+std::vector<int> two_groups(const std::vector<double>& cost) {
+  std::vector<std::size_t> order(cost.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return cost[x] > cost[y]; });
+  std::vector<int> group(cost.size(), -1);
+  double load[2] = {0.0, 0.0};
+  for (const std::size_t i : order) {
+    if (cost[i] < 0.0) continue;
+    const int g = load[1] < load[0] ? 1 : 0;
+    group[i] = g;
+    load[g] += cost[i];
+  }
+  return group;
+}
+
 }  // namespace
 
 struct KfacOptimizer::Pending {
@@ -73,34 +90,17 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
     const double stride = s.kind == LayerKind::kConv ? config_.stats_conv_location_stride : 1;
     cost[i] = syrk_cost(s.spatial_locations / stride, s.in_with_bias) + syrk_cost(s.spatial_locations, s.out);
   }
-  std::vector<std::size_t> order(layers_.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return cost[x] > cost[y]; });
-  stats_group_.assign(layers_.size(), 0);
-  double load[2] = {0.0, 0.0};
-  for (const std::size_t i : order) {
-    const int g = load[1] < load[0] ? 1 : 0;
-    stats_group_[i] = g;
-    load[g] += cost[i];
-  }
+  stats_group_ = two_groups(cost);
   // Apply groups of the exact-damping layers (cost out * in * (out + in) per layer), the same
   // greedy split; factored layers (-1) split themselves.
-  apply_group_.assign(layers_.size(), -1);
-  apply_scratch_.resize(layers_.size());
-  double apply_load[2] = {0.0, 0.0};
-  std::vector<double> apply_cost(layers_.size());
+  std::vector<double> apply_cost(layers_.size(), -1.0);
   for (std::size_t i = 0; i < layers_.size(); ++i) {
     const LayerShape& s = layers_[i];
+    if (methods_[i] != InverseMethod::kEigenExactDamping) continue;
     apply_cost[i] = static_cast<double>(s.out) * s.in_with_bias * (static_cast<double>(s.out) + s.in_with_bias);
   }
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::size_t x, std::size_t y) { return apply_cost[x] > apply_cost[y]; });
-  for (const std::size_t i : order) {
-    if (methods_[i] != InverseMethod::kEigenExactDamping) continue;
-    const int g = apply_load[1] < apply_load[0] ? 1 : 0;
-    apply_group_[i] = g;
-    apply_load[g] += apply_cost[i];
-  }
+  apply_group_ = two_groups(apply_cost);
+  apply_scratch_.resize(layers_.size());
   if (config_.background_refresh && config_.refresh_lag_updates > 0)
     worker_ = std::make_unique<RefreshWorker>(config_.refresh_thread_nice);
 }
