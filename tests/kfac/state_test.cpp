@@ -222,6 +222,24 @@ TEST(KfacBackground, RefreshThreadGivesBitIdenticalResultsToInline) {
   EXPECT_EQ(state_of(inline_opt), state_of(threaded));
 }
 
+// finish_background_refresh() at any update (benchmarks call it between timed blocks) waits for
+// the job in flight without changing which preconditioner is used when.
+TEST(KfacBackground, FinishingARefreshEarlyChangesNothing) {
+  KfacOptimizer plain(kNet, net_config(true));
+  KfacOptimizer finished(kNet, net_config(true));
+  Driver dp, df;
+  for (int u = 0; u < 30; ++u) {
+    const UpdateReport rp = dp.update(plain);
+    finished.finish_background_refresh();
+    const UpdateReport rf = df.update(finished);
+    finished.finish_background_refresh();
+    EXPECT_EQ(rp.refreshed, rf.refreshed) << u;
+    EXPECT_EQ(rp.scale, rf.scale) << u;
+  }
+  for (std::size_t i = 0; i < kNet.size(); ++i) EXPECT_EQ(dp.weights[i], df.weights[i]);
+  EXPECT_EQ(state_of(plain), state_of(finished));
+}
+
 // Destroying an optimizer with a refresh in flight joins the worker cleanly.
 TEST(KfacBackground, DestructionWithARefreshInFlight) {
   for (int k = 0; k < 5; ++k) {

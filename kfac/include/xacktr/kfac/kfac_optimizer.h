@@ -98,6 +98,10 @@ class KfacOptimizer {
   [[nodiscard]] const Eigen::MatrixXf& velocity(int layer) const { return velocity_.at(checked(layer)); }
   [[nodiscard]] std::int64_t update_count() const noexcept { return update_count_; }
   [[nodiscard]] bool has_preconditioner() const noexcept { return active_ != nullptr; }
+  // Blocks until a background refresh in flight (if any) is computed; it is still installed at
+  // its scheduled update, so results are unchanged (benchmarks: no refresh work spills past this
+  // call into what runs next).
+  void finish_background_refresh() const { settle_pending(); }
 
   // Serializes everything a resumed run needs to continue bit-identically: counters, factors,
   // momentum, the active preconditioner and a scheduled one (waits for an in-flight background
