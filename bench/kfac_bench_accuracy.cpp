@@ -121,17 +121,29 @@ bool live_fc_factors(const std::string& path, Eigen::MatrixXf& a, Eigen::MatrixX
   return false;
 }
 
-void spectrum_summary(const char* name, const Eigen::MatrixXf& a, float shift) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(a.cast<double>(), Eigen::EigenvaluesOnly);
+void spectrum_summary(const char* name, const Eigen::MatrixXf& m, float shift) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(m.cast<double>(), Eigen::EigenvaluesOnly);
   const Eigen::VectorXd e = eig.eigenvalues().reverse().cwiseMax(0.0);
   const double total = e.sum();
-  std::printf(
-      "%s: trace %.4g, damping shift pi*sqrt(eps) %.4g; eigenvalue 1 %.4g, 16 %.4g, 64 %.4g, 128 %.4g, "
-      "256 %.4g, 512 %.4g, 1024 %.4g; trace share of the top 128 / 256 / 512: %.3f / %.3f / %.3f; "
-      "eigenvalues above the shift: %ld\n",
-      name, total, static_cast<double>(shift), e(0), e(15), e(63), e(127), e(255), e(511), e(1023),
-      e.head(128).sum() / total, e.head(256).sum() / total, e.head(512).sum() / total,
-      static_cast<long>((e.array() > static_cast<double>(shift)).count()));
+  std::printf("%s (%ld wide): trace %.4g, damping shift %.4g; eigenvalue", name, static_cast<long>(e.size()), total,
+              static_cast<double>(shift));
+  for (const Eigen::Index k : {1, 16, 32, 64, 128, 256, 512, 1024}) {
+    if (k <= e.size()) std::printf(" %ld: %.4g", static_cast<long>(k), e(k - 1));
+  }
+  std::printf("; trace share of the top");
+  for (const Eigen::Index k : {32, 64, 128, 256, 512}) {
+    if (k < e.size()) std::printf(" %ld: %.4f", static_cast<long>(k), e.head(k).sum() / total);
+  }
+  std::printf("; eigenvalues above the shift: %ld, above 1%% of it: %ld\n",
+              static_cast<long>((e.array() > static_cast<double>(shift)).count()),
+              static_cast<long>((e.array() > 0.01 * static_cast<double>(shift)).count()));
+}
+
+// The exact factored damping: Cholesky A side, dense G-side inverse.
+LowRankOptions dense_g() {
+  LowRankOptions o;
+  o.g_tolerance = 0.0F;
+  return o;
 }
 
 // Warm start on live factors: `a_previous` from a checkpoint some updates before `a`. The
@@ -143,8 +155,8 @@ void compare_warm(const Eigen::MatrixXf& a_previous, const Eigen::MatrixXf& a, c
   xacktr::Rng rng(13);
   std::string failure;
   LayerPreconditioner exact, previous, cold, warm;
-  LowRankOptions options;  // defaults: rank 256, oversampling 32, 1 power iteration
-  if (!exact.compute(InverseMethod::kCholeskyFactoredDamping, a, g, damping, &failure) ||
+  LowRankOptions options = dense_g();  // A side alone; defaults: rank 256, oversampling 32, 1 power iteration
+  if (!exact.compute(InverseMethod::kCholeskyFactoredDamping, a, g, damping, &failure, dense_g()) ||
       !previous.compute(InverseMethod::kLowRankFactoredDamping, a_previous, g, damping, &failure, options)) {
     std::printf("warm start: failed: %s\n", failure.c_str());
     return;
@@ -198,12 +210,15 @@ void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& 
   LayerPreconditioner exact;
   std::string failure;
   double t0 = thread_seconds();
-  if (!exact.compute(InverseMethod::kCholeskyFactoredDamping, a, g, damping, &failure)) {
+  if (!exact.compute(InverseMethod::kCholeskyFactoredDamping, a, g, damping, &failure, dense_g())) {
     std::printf("%s: exact factored damping failed: %s\n", name, failure.c_str());
     return;
   }
   const double exact_refresh = thread_seconds() - t0;
-  if (spectrum) spectrum_summary(name, a, exact.pi * std::sqrt(damping));
+  if (spectrum) {
+    spectrum_summary("A", a, exact.pi * std::sqrt(damping));
+    spectrum_summary("G", g, std::sqrt(damping) / exact.pi);
+  }
   // Gradients: i.i.d. and Fisher-distributed (A, G undamped square roots via a jittered LLT).
   const Eigen::Index out = g.rows(), in = a.rows();
   const Eigen::MatrixXf iid = gaussian(rng, out, in);
@@ -224,7 +239,7 @@ void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& 
               "fisher: rel.err cos");
   for (const int rank : {64, 128, 256, 512}) {
     for (const int iters : {1, 2}) {
-      LowRankOptions options;
+      LowRankOptions options = dense_g();  // the A side alone
       options.rank = rank;
       options.power_iterations = iters;
       LayerPreconditioner approx;
@@ -242,6 +257,28 @@ void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& 
       std::printf("%-5d %-5d | %9.3f %9.4f | %8.4f %8.5f | %8.4f %8.5f\n", rank, iters, refresh, apply,
                   rel(q_iid, p_iid), cosine(q_iid, p_iid), rel(q_fisher, p_fisher), cosine(q_fisher, p_fisher));
     }
+  }
+  // The G side's truncation at the default A side (rank 256, 1 power iteration).
+  std::printf("%-9s %-6s | %9s %9s | %-17s | %-17s\n", "g_tol", "G kept", "refresh s", "apply s", "iid: rel.err cos",
+              "fisher: rel.err cos");
+  for (const float tolerance : {0.0F, 0.01F, 0.02F, 0.05F, 0.1F}) {
+    LowRankOptions options;
+    options.g_tolerance = tolerance;
+    LayerPreconditioner approx;
+    t0 = thread_seconds();
+    if (!approx.compute(InverseMethod::kLowRankFactoredDamping, a, g, damping, &failure, options)) {
+      std::printf("%-9.3g | failed: %s\n", static_cast<double>(tolerance), failure.c_str());
+      continue;
+    }
+    const double refresh = thread_seconds() - t0;
+    Eigen::MatrixXf q_iid, q_fisher;
+    t0 = thread_seconds();
+    approx.apply(iid, q_iid, work);
+    const double apply = thread_seconds() - t0;
+    approx.apply(fisher, q_fisher, work);
+    std::printf("%-9.3g %-6ld | %9.3f %9.4f | %8.4f %8.5f | %8.4f %8.5f\n", static_cast<double>(tolerance),
+                static_cast<long>(approx.g_v.cols() == 0 ? out : approx.g_v.cols()), refresh, apply, rel(q_iid, p_iid),
+                cosine(q_iid, p_iid), rel(q_fisher, p_fisher), cosine(q_fisher, p_fisher));
   }
 }
 

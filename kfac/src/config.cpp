@@ -45,6 +45,10 @@ void KfacConfig::validate() const {
           "stats_sample_fraction must be in (0, 1], got " + std::to_string(stats_sample_fraction));
   require(stats_conv_location_stride >= 1,
           "stats_conv_location_stride must be >= 1, got " + std::to_string(stats_conv_location_stride));
+  require(std::isfinite(low_rank_g_tolerance) && low_rank_g_tolerance >= 0.0F && low_rank_g_tolerance < 1.0F,
+          "low_rank_g_tolerance must be in [0, 1), got " + std::to_string(low_rank_g_tolerance));
+  require(stats_conv_max_locations >= 1,
+          "stats_conv_max_locations must be >= 1, got " + std::to_string(stats_conv_max_locations));
   require(stats_interval_updates >= 1,
           "stats_interval_updates must be >= 1, got " + std::to_string(stats_interval_updates));
   require(compute_threads >= 1 && compute_threads <= 2,
@@ -56,6 +60,12 @@ int statistics_sample_count(int batch, float fraction) {
   if (batch < 1) return 0;
   const auto n = static_cast<int>(std::lround(static_cast<double>(fraction) * static_cast<double>(batch)));
   return std::clamp(n, 1, batch);
+}
+
+int statistics_location_stride(const LayerShape& shape, const KfacConfig& config) {
+  if (shape.kind != LayerKind::kConv) return 1;
+  const int cap = std::max(1, config.stats_conv_max_locations);
+  return std::max(config.stats_conv_location_stride, (shape.spatial_locations + cap - 1) / cap);
 }
 
 void validate_layer_shape(const LayerShape& shape) {

@@ -87,7 +87,7 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
   auto syrk_cost = [](double rows, double width) { return rows * width * width * (1.0 + 128.0 / width); };
   for (std::size_t i = 0; i < layers_.size(); ++i) {
     const LayerShape& s = layers_[i];
-    const double stride = s.kind == LayerKind::kConv ? config_.stats_conv_location_stride : 1;
+    const double stride = statistics_location_stride(s, config_);
     cost[i] = syrk_cost(s.spatial_locations / stride, s.in_with_bias) + syrk_cost(s.spatial_locations, s.out);
   }
   stats_group_ = two_groups(cost);
@@ -143,7 +143,7 @@ void KfacOptimizer::check_statistics(std::size_t i, const Eigen::Ref<const RowMa
 bool KfacOptimizer::fold_statistics(std::size_t i, const Eigen::Ref<const RowMatrixXf>& a_rows,
                                     const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size,
                                     Eigen::MatrixXf& scratch, std::string* reason) {
-  const int stride = layers_[i].kind == LayerKind::kConv ? config_.stats_conv_location_stride : 1;
+  const int stride = statistics_location_stride(layers_[i], config_);
   return factors_[i].accumulate(a_rows, g_rows, batch_size, config_.stats_decay, std::max(1, config_.cold_iterations),
                                 scratch, reason, stride);
 }
@@ -511,7 +511,8 @@ KfacOptimizer::StagedStatePtr KfacOptimizer::stage_state(ByteReader& in) const {
   auto read_set = [&]() {
     auto set = std::make_unique<PreconditionerSet>();
     set->layers.resize(layers_.size());
-    for (std::size_t i = 0; i < layers_.size(); ++i) set->layers[i].load(in, layers_[i].in_with_bias, layers_[i].out);
+    for (std::size_t i = 0; i < layers_.size(); ++i)
+      set->layers[i].load(in, layers_[i].in_with_bias, layers_[i].out, config_.low_rank_g_tolerance);
     set->ok = true;
     return set;
   };

@@ -46,6 +46,34 @@ bool damped_inverse(const Eigen::MatrixXf& m, float shift, Eigen::MatrixXf& inve
 }
 
 // Replaces the columns of y by an orthonormal basis of their span (thin Householder QR).
+// g_inv ~ c I + v diag(s) v^T (LayerPreconditioner::g_v): g_inv's eigenvalues l_0 <= ... <= l_max;
+// the smallest k (G's largest) are kept, the rest replaced by c = 2 l_k l_max / (l_k + l_max),
+// whose relative error over [l_k, l_max] is at most (l_max - l_k) / (l_max + l_k) <= tolerance.
+// Leaves v empty (dense G side) when tolerance <= 0, the solver fails or k > n / 3.
+void truncate_g_inverse(const Eigen::MatrixXf& g_inv, float tolerance, Eigen::MatrixXf& v, Eigen::VectorXf& s,
+                        float& c) {
+  v.resize(0, 0);
+  s.resize(0);
+  c = 0.0F;
+  const Eigen::Index n = g_inv.rows();
+  if (!(tolerance > 0.0F) || n < 3) return;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> solver(g_inv, Eigen::ComputeEigenvectors);
+  if (solver.info() != Eigen::Success) return;
+  const Eigen::VectorXf& l = solver.eigenvalues();
+  const float l_max = l(n - 1);
+  if (!l.allFinite() || !(l(0) > 0.0F)) return;
+  Eigen::Index k = 0;
+  while (k < n && (l_max - l(k)) > tolerance * (l_max + l(k))) ++k;
+  if (3 * k > n) return;
+  const float shared = 2.0F * l(k) * l_max / (l(k) + l_max);
+  Eigen::MatrixXf kept = solver.eigenvectors().leftCols(k);
+  Eigen::VectorXf weights = l.head(k).array() - shared;
+  if (!kept.allFinite() || !weights.allFinite() || !std::isfinite(shared)) return;
+  v.swap(kept);
+  s.swap(weights);
+  c = shared;
+}
+
 bool orthonormalize(Eigen::MatrixXf& y) {
   const Eigen::HouseholderQR<Eigen::MatrixXf> qr(y);
   y = qr.householderQ() * Eigen::MatrixXf::Identity(y.rows(), y.cols());
@@ -156,6 +184,9 @@ bool LayerPreconditioner::compute(InverseMethod m, const Eigen::MatrixXf& a, con
   e_g.resize(0);
   l_a.resize(0, 0);
   g_inv.resize(0, 0);
+  g_v.resize(0, 0);
+  g_s.resize(0);
+  g_c = 0.0F;
   d_inv.resize(0);
   w.resize(0, 0);
   basis.resize(0, 0);
@@ -189,6 +220,7 @@ bool LayerPreconditioner::compute(InverseMethod m, const Eigen::MatrixXf& a, con
     *failure = "Cholesky factorisation of the damped G failed";
     return false;
   }
+  truncate_g_inverse(g_inv, low_rank.g_tolerance, g_v, g_s, g_c);
   return true;
 }
 
@@ -232,11 +264,22 @@ void LayerPreconditioner::apply(const Eigen::Ref<const Eigen::MatrixXf>& grad, E
   const Eigen::Index half_rows = work.rows() / 2;
   detail::run_two_way(
       parallel && half_rows > 0, [&] { a_side(0, half_rows); }, [&] { a_side(half_rows, work.rows() - half_rows); });
-  // out = G_damped^-1 work: one GEMM, independent per column.
+  // out = G_damped^-1 work, independent per column: one GEMM by the dense inverse, or
+  // g_c work + g_v diag(g_s) g_v^T work (two thin GEMMs).
   out.resize(grad.rows(), grad.cols());
   auto g_side = [&](Eigen::Index first, Eigen::Index count) {
     if (count == 0) return;
-    out.middleCols(first, count).noalias() = g_inv * work.middleCols(first, count);
+    const auto in = work.middleCols(first, count);
+    auto result = out.middleCols(first, count);
+    if (g_v.cols() == 0) {
+      result.noalias() = g_inv * in;
+      return;
+    }
+    Eigen::MatrixXf t(g_v.cols(), count);
+    t.noalias() = g_v.transpose() * in;
+    t = g_s.asDiagonal() * t;
+    result = g_c * in;
+    result.noalias() += g_v * t;
   };
   const Eigen::Index half_cols = out.cols() / 2;
   detail::run_two_way(
@@ -266,7 +309,7 @@ void LayerPreconditioner::save(ByteWriter& out) const {
   }
 }
 
-void LayerPreconditioner::load(ByteReader& in, int dim_a, int dim_g) {
+void LayerPreconditioner::load(ByteReader& in, int dim_a, int dim_g, float g_tolerance) {
   LayerPreconditioner next;
   const auto m = in.get_in_range<std::uint8_t>(0, 2, "preconditioner method");
   next.method = static_cast<InverseMethod>(m);
@@ -312,6 +355,7 @@ void LayerPreconditioner::load(ByteReader& in, int dim_a, int dim_g) {
     }
     next.g_inv.resize(dim_g, dim_g);
     get_matrix(in, next.g_inv, "damped G inverse");
+    truncate_g_inverse(next.g_inv, g_tolerance, next.g_v, next.g_s, next.g_c);
     if (next.method == InverseMethod::kLowRankFactoredDamping) {
       const auto width = in.get_in_range<std::uint32_t>(0, static_cast<std::uint32_t>(dim_a), "low-rank A basis width");
       if (width != 0 && width < static_cast<std::uint32_t>(next.w.cols())) {

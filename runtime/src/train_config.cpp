@@ -152,6 +152,10 @@ TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) 
             f.stats_sample_fraction = vv.get<float>();
           else if (kk == "stats_conv_location_stride")
             f.stats_conv_location_stride = vv.get<int>();
+          else if (kk == "low_rank_g_tolerance")
+            f.low_rank_g_tolerance = vv.get<float>();
+          else if (kk == "stats_conv_max_locations")
+            f.stats_conv_max_locations = vv.get<int>();
           else if (kk == "stats_interval_updates")
             f.stats_interval_updates = vv.get<int>();
           else if (kk == "low_rank_a_rank")
@@ -250,11 +254,13 @@ std::string train_config_json(const TrainConfig& c) {
                {"lr_decay_updates", f.lr_decay_updates},
                {"stats_sample_fraction", f.stats_sample_fraction},
                {"stats_conv_location_stride", f.stats_conv_location_stride},
+               {"stats_conv_max_locations", f.stats_conv_max_locations},
                {"stats_interval_updates", f.stats_interval_updates},
                {"low_rank_a_rank", f.low_rank_a_rank},
                {"low_rank_oversampling", f.low_rank_oversampling},
                {"low_rank_power_iterations", f.low_rank_power_iterations},
-               {"low_rank_warm_start", f.low_rank_warm_start}};
+               {"low_rank_warm_start", f.low_rank_warm_start},
+               {"low_rank_g_tolerance", f.low_rank_g_tolerance}};
   const auto& p = c.preprocess;
   j["preprocess"] = {{"frame_skip", p.frame_skip},
                      {"max_pool", p.max_pool},

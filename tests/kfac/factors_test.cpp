@@ -198,16 +198,16 @@ TEST(KfacFactors, PlainAverageDuringColdIterationsThenExponentialDecay) {
 // Conv A from every stride-th patch row: one batch gives 1/rows_used sum over rows o, o+s, ...
 // (o = batches so far mod s); the same batch s times in the plain-averaging phase gives exactly
 // the full-row A. G always uses every row. Fully connected layers ignore the stride.
-TEST(KfacFactors, StridedConvAOverOneStrideCycleIsTheFullOne) {
+void check_strided_conv_a(const KfacConfig& strided, int stride) {
   Rng rng(11);
   const TinyConv conv;  // 9 locations
-  const int n = 4, out = 3, stride = 3, t_count = conv.locations();
+  const int n = 4, out = 3, t_count = conv.locations();
   const auto images = random_images(rng, n, conv.c * conv.h * conv.w);
   const RowMatrixXf a = conv.im2col(images);
   const RowMatrixXf g = random_rows(rng, static_cast<Eigen::Index>(n) * t_count, out);
-  KfacConfig config = test_config();
-  config.stats_conv_location_stride = stride;
+  KfacConfig config = strided;
   config.cold_iterations = stride;
+  ASSERT_EQ(statistics_location_stride({LayerKind::kConv, conv.in_with_bias(), out, t_count, "conv"}, config), stride);
   KfacOptimizer opt({{LayerKind::kConv, conv.in_with_bias(), out, t_count, "conv"}}, config);
   KfacOptimizer full({{LayerKind::kConv, conv.in_with_bias(), out, t_count, "conv"}}, test_config());
   ASSERT_TRUE(full.accumulate_statistics(0, a, g, n));
@@ -233,6 +233,26 @@ TEST(KfacFactors, StridedConvAOverOneStrideCycleIsTheFullOne) {
   ASSERT_TRUE(fc.accumulate_statistics(0, fa, fg, 7));
   ASSERT_TRUE(fc_full.accumulate_statistics(0, fa, fg, 7));
   EXPECT_EQ(fc.factors(0).a(), fc_full.factors(0).a());
+}
+
+TEST(KfacFactors, StridedConvAOverOneStrideCycleIsTheFullOne) {
+  KfacConfig config = test_config();
+  config.stats_conv_location_stride = 3;
+  check_strided_conv_a(config, 3);
+}
+
+// A conv layer with more locations than stats_conv_max_locations raises its stride to
+// ceil(locations / max): 9 locations, at most 1 -> every 9th row.
+TEST(KfacFactors, ConvLayersWithManyLocationsRaiseTheirStride) {
+  KfacConfig config = test_config();
+  config.stats_conv_max_locations = 1;
+  check_strided_conv_a(config, 9);
+  // The paper's net at the defaults: conv1 (400 locations) every 7th row, conv2 / conv3 every 4th.
+  const KfacConfig defaults;
+  EXPECT_EQ(statistics_location_stride({LayerKind::kConv, 257, 32, 400, "conv1"}, defaults), 7);
+  EXPECT_EQ(statistics_location_stride({LayerKind::kConv, 513, 64, 81, "conv2"}, defaults), 4);
+  EXPECT_EQ(statistics_location_stride({LayerKind::kConv, 577, 64, 49, "conv3"}, defaults), 4);
+  EXPECT_EQ(statistics_location_stride({LayerKind::kFullyConnected, 3137, 512, 1, "fc"}, defaults), 1);
 }
 
 // The rollout subset of stats_sample_fraction: fraction 1 is every sample (Rng untouched);
@@ -341,6 +361,9 @@ TEST(KfacFactors, ShapeMistakesAreInvalidArguments) {
   }
   bad = test_config();
   bad.stats_conv_location_stride = 0;
+  EXPECT_THROW(bad.validate(), Error);
+  bad = test_config();
+  bad.stats_conv_max_locations = 0;
   EXPECT_THROW(bad.validate(), Error);
   bad = test_config();
   bad.stats_interval_updates = 0;

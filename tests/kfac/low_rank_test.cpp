@@ -207,7 +207,7 @@ TEST(KfacLowRank, DeterministicAndSplitIndependent) {
   p1.save(out);
   LayerPreconditioner loaded;
   ByteReader in(bytes, "record");
-  loaded.load(in, 301, 17);
+  loaded.load(in, 301, 17, options.g_tolerance);
   in.expect_end();
   Eigen::MatrixXf again;
   loaded.apply(grad, again, work);
@@ -219,7 +219,58 @@ TEST(KfacLowRank, DeterministicAndSplitIndependent) {
   bad[rank_at + 1] = 0;
   ByteReader bad_in(bad, "record");
   LayerPreconditioner rejected;
-  EXPECT_THROW(rejected.load(bad_in, 301, 17), Error);
+  EXPECT_THROW(rejected.load(bad_in, 301, 17, options.g_tolerance), Error);
+}
+
+// The truncated G side (LowRankOptions::g_tolerance): g_inv's eigenvalues outside the kept ones
+// are replaced by one value within relative tolerance t, so the G side of any update is within
+// relative error t of the dense inverse's (Frobenius norm); a tighter t keeps more eigenpairs, 0
+// keeps the dense inverse. Derived again on load, so a loaded record applies bit-identically.
+TEST(KfacLowRank, TruncatedGSideIsWithinItsTolerance) {
+  Rng rng(23);
+  const Eigen::Index out = 96, in = 40;
+  // G with a decaying spectrum (output-gradient-like): B diag(i^-1.5) B^T / out.
+  RowMatrixXf b = random_rows(rng, out, out);
+  for (Eigen::Index j = 0; j < out; ++j) b.col(j) *= std::pow(static_cast<float>(j + 1), -1.5F);
+  const Eigen::MatrixXf g = (b * b.transpose()).eval() / static_cast<float>(out);
+  const Eigen::MatrixXf a = relu_factor(rng, in, 400, 12);
+  const Eigen::MatrixXf grad = random_rows(rng, out, in);
+  LowRankOptions dense_options;
+  dense_options.g_tolerance = 0.0F;
+  LayerPreconditioner dense;
+  std::string failure;
+  ASSERT_TRUE(dense.compute(InverseMethod::kCholeskyFactoredDamping, a, g, 0.01F, &failure, dense_options));
+  EXPECT_EQ(dense.g_v.cols(), 0);
+  Eigen::MatrixXf reference, work;
+  dense.apply(grad, reference, work);
+  Eigen::Index previous_kept = 0;
+  for (const float tolerance : {0.2F, 0.05F, 0.01F}) {
+    LowRankOptions options;
+    options.g_tolerance = tolerance;
+    LayerPreconditioner truncated;
+    ASSERT_TRUE(truncated.compute(InverseMethod::kCholeskyFactoredDamping, a, g, 0.01F, &failure, options));
+    const Eigen::Index kept = truncated.g_v.cols();
+    EXPECT_GT(kept, previous_kept) << tolerance;
+    EXPECT_LE(3 * kept, out) << tolerance;
+    previous_kept = kept;
+    Eigen::MatrixXf serial, parallel;
+    truncated.apply(grad, serial, work, false);
+    truncated.apply(grad, parallel, work, true);
+    EXPECT_TRUE(serial == parallel);
+    const double error = relative(serial, reference);
+    EXPECT_LE(error, tolerance * 1.001 + 1e-5) << tolerance;
+    EXPECT_GT(error, 1e-4 * tolerance) << tolerance;  // a real truncation
+    std::vector<std::uint8_t> bytes;
+    ByteWriter writer(bytes);
+    truncated.save(writer);
+    LayerPreconditioner loaded;
+    ByteReader reader(bytes, "record");
+    loaded.load(reader, static_cast<int>(in), static_cast<int>(out), tolerance);
+    reader.expect_end();
+    Eigen::MatrixXf again;
+    loaded.apply(grad, again, work, true);
+    EXPECT_TRUE(again == serial) << tolerance;
+  }
 }
 
 TEST(KfacLowRank, SelectedForWideFactoredLayersOnly) {

@@ -54,6 +54,10 @@ struct LowRankOptions {
   // Start each refresh after the first from the previous refresh's Ritz basis and do one subspace
   // iteration (2 products instead of power_iterations + 2).
   bool warm_start = true;
+  // Factored methods: the G side's damped inverse is truncated to the eigenpairs that matter
+  // (LayerPreconditioner::g_v) when every other eigenvalue of it is within this relative error of
+  // one shared value and that keeps at most a third of them; 0 = always the dense inverse.
+  float g_tolerance = 0.02F;
 };
 
 struct LayerShape {
@@ -117,6 +121,11 @@ struct KfacConfig {
   // iteration, 2 products instead of low_rank_power_iterations + 2 (docs/kfac.md, "Warm start").
   // The basis is part of the optimizer state, so resumed runs stay bit-identical.
   bool low_rank_warm_start = true;
+  // Factored-damping layers: relative tolerance of the truncated G-side damped inverse
+  // (LowRankOptions::g_tolerance; 0 = dense). Default 0.02: on a live fc layer it kept 117 of 512
+  // eigenpairs, so the G side cost two 512 x 3137 x 117 GEMMs instead of one 512 x 3137 x 512, at
+  // 0.65 % more error on Fisher-distributed gradients (docs/kfac.md, "Truncated G side").
+  float low_rank_g_tolerance = 0.02F;
   // Statistics cost (docs/kfac.md, "Statistics subsampling"). The factors are expectations, so
   // any unbiased subset of the rollout estimates them; the running average (window ~1 / (1 -
   // stats_decay) = 100 batches) then averages the extra noise away.
@@ -132,6 +141,12 @@ struct KfacConfig {
   // A covariances (257/513/577 wide over 400/81/49 locations per example) are most of the
   // statistics' cost; neighbouring patches overlap heavily, so every 4th still sees every pixel.
   int stats_conv_location_stride = 4;
+  // Conv layers only: at most this many patch rows per example go into A; a layer with more
+  // output locations raises its stride to ceil(locations / this) (statistics_location_stride).
+  // Default 64 caps conv1 of the paper's net (400 locations, 257-wide A) at stride 7, 58 rows
+  // per example: 4,640 rows per batch, still 18 per A dimension, where conv2 and conv3 get 3.2
+  // and 1.7 at stride 4. conv1's A was the largest statistics term.
+  int stats_conv_max_locations = 64;
   // Statistics are accumulated on updates u with u % stats_interval_updates == 0 (Baselines'
   // stats accumulation period; KFAC-JAX's covariance update period). 1 = every update.
   int stats_interval_updates = 1;
@@ -152,6 +167,7 @@ struct KfacConfig {
     o.oversampling = low_rank_oversampling;
     o.power_iterations = low_rank_power_iterations;
     o.warm_start = low_rank_warm_start;
+    o.g_tolerance = low_rank_g_tolerance;
     return o;
   }
 };
@@ -159,6 +175,10 @@ struct KfacConfig {
 // Number of examples a batch of `batch` contributes to the statistics: round(fraction * batch),
 // at least 1 and at most batch.
 [[nodiscard]] int statistics_sample_count(int batch, float fraction);
+
+// The A-side row stride of a layer's statistics: 1 for fully connected layers, else
+// max(stats_conv_location_stride, ceil(spatial_locations / stats_conv_max_locations)).
+[[nodiscard]] int statistics_location_stride(const LayerShape& shape, const KfacConfig& config);
 
 // Throws kInvalidArgument unless the shape is consistent (positive sizes, fc has 1 location).
 void validate_layer_shape(const LayerShape& shape);

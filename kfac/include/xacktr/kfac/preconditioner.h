@@ -25,6 +25,13 @@ struct LayerPreconditioner {
   // Ritz basis (in_with_bias x sketch width) the range finder ended in, the start of the next
   // refresh when LowRankOptions::warm_start.
   Eigen::MatrixXf l_a, g_inv;
+  // Factored methods with LowRankOptions::g_tolerance > 0, derived from g_inv (in compute() and
+  // load(), never stored): g_inv ~ g_c I + g_v diag(g_s) g_v^T, g_v the eigenvectors of g_inv's
+  // k smallest eigenvalues (G's largest), every other eigenvalue replaced by g_c within relative
+  // g_tolerance. Empty g_v: the G side uses the dense g_inv (truncating would not be cheaper).
+  Eigen::MatrixXf g_v;
+  Eigen::VectorXf g_s;
+  float g_c = 0.0F;
   Eigen::VectorXf d_inv;
   Eigen::MatrixXf w;
   Eigen::MatrixXf basis;
@@ -47,9 +54,10 @@ struct LayerPreconditioner {
              bool parallel = false) const;
 
   void save(ByteWriter& out) const;
-  // Reads a record for a layer with factor dimensions (dim_a, dim_g); throws kBadInput and leaves
-  // *this unchanged on failure.
-  void load(ByteReader& in, int dim_a, int dim_g);
+  // Reads a record for a layer with factor dimensions (dim_a, dim_g) and derives g_v, g_s, g_c
+  // with `g_tolerance` (as compute() did: bit-identical); throws kBadInput and leaves *this
+  // unchanged on failure.
+  void load(ByteReader& in, int dim_a, int dim_g, float g_tolerance);
 };
 
 // pi = sqrt((tr A / dim A) / (tr G / dim G)), 1 when either trace is not positive and finite.
