@@ -1,6 +1,7 @@
 #include "xacktr/kfac/preconditioner.h"
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -86,28 +87,19 @@ double trace_mean(const Eigen::MatrixXf& m) {
   return sum / static_cast<double>(m.rows());
 }
 
-}  // namespace
-
-Eigen::Index low_rank_sketch_width(Eigen::Index n, const LowRankOptions& options) {
-  return std::clamp<Eigen::Index>(
-      static_cast<Eigen::Index>(options.rank) + static_cast<Eigen::Index>(options.oversampling), 1, n);
-}
-
-bool low_rank_damped_inverse(const Eigen::MatrixXf& a, float shift, const LowRankOptions& options,
-                             Eigen::VectorXf& d_inv, Eigen::MatrixXf& w, const Eigen::MatrixXf* warm_basis,
-                             Eigen::MatrixXf* basis_out) {
+// Randomized subspace iteration (Halko, Martinsson & Tropp 2011, Alg. 4.4) from a fixed
+// Gaussian test matrix (options.power_iterations iterations), or one iteration from `start`, then
+// Rayleigh-Ritz in the final basis: options.power_iterations + 2 products with a cold, 2 warm.
+// theta: the top k Ritz values (descending, clipped at 0), u their Ritz vectors; *basis_out (if
+// given): all width Ritz vectors, largest first.
+bool subspace_iteration(const Eigen::MatrixXf& a, const LowRankOptions& options, Eigen::Index width, Eigen::Index k,
+                        const Eigen::MatrixXf* start, Eigen::VectorXd& theta, Eigen::MatrixXf& u,
+                        Eigen::MatrixXf* basis_out) {
   const Eigen::Index n = a.rows();
-  const Eigen::Index width = low_rank_sketch_width(n, options);
-  const Eigen::Index k = std::clamp<Eigen::Index>(options.rank, 1, width);
-  const bool warm = options.warm_start && warm_basis != nullptr && warm_basis->rows() == n &&
-                    warm_basis->cols() == width && warm_basis->allFinite();
-  // Randomized subspace iteration (Halko, Martinsson & Tropp 2011, Alg. 4.4) from a fixed
-  // Gaussian test matrix, or one more iteration from the previous refresh's basis, then
-  // Rayleigh-Ritz in the final basis.
   Eigen::MatrixXf q(n, width);
   Eigen::MatrixXf y(n, width);
-  if (warm) {
-    y.noalias() = a * *warm_basis;
+  if (start != nullptr) {
+    y.noalias() = a * *start;
   } else {
     Rng rng(options.seed);
     for (Eigen::Index i = 0; i < q.size(); ++i) q.data()[i] = static_cast<float>(rng.normal());
@@ -127,15 +119,82 @@ bool low_rank_damped_inverse(const Eigen::MatrixXf& a, float shift, const LowRan
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(b);
   if (eig.info() != Eigen::Success) return false;
   // Ascending eigenvalues: the top k are the last k.
-  const Eigen::VectorXd theta = eig.eigenvalues().tail(k).cwiseMax(0.0);
-  const Eigen::MatrixXf s = eig.eigenvectors().rightCols(k).cast<float>();
-  Eigen::MatrixXf u(n, k);
+  theta = eig.eigenvalues().tail(k).reverse().cwiseMax(0.0);
+  const Eigen::MatrixXf s = eig.eigenvectors().rightCols(k).rowwise().reverse().cast<float>();
   u.noalias() = y * s;
   if (basis_out != nullptr) {
-    // All width Ritz vectors, largest Ritz value first.
     const Eigen::MatrixXf all = eig.eigenvectors().rowwise().reverse().cast<float>();
     basis_out->resize(n, width);
     basis_out->noalias() = y * all;
+  }
+  return u.allFinite();
+}
+
+// Single-pass Nystrom approximation A ~ Y (Omega^T Y)^-1 Y^T with Y = A Omega from the previous
+// refresh's orthonormal basis Omega (Tropp, Yurtsever, Udell & Cevher 2017, Alg. 3, with the
+// stabilising shift nu): one product with A where subspace_iteration needs two. Its range is
+// range(A Omega), as one subspace iteration's. theta, u: the top k eigenpairs of the
+// approximation (descending); *basis_out: an orthonormal basis of range(Y), the next start.
+// Returns false (the caller falls back to subspace_iteration) if a factorisation fails.
+bool nystrom_from_basis(const Eigen::MatrixXf& a, const Eigen::MatrixXf& omega, Eigen::Index k, Eigen::VectorXd& theta,
+                        Eigen::MatrixXf& u, Eigen::MatrixXf* basis_out) {
+  const Eigen::Index n = a.rows(), width = omega.cols();
+  Eigen::MatrixXf y(n, width);
+  y.noalias() = a * omega;
+  const double nu = std::sqrt(static_cast<double>(n)) * static_cast<double>(FLT_EPSILON) * static_cast<double>(y.norm());
+  if (!(nu > 0.0) || !std::isfinite(nu)) return false;
+  y += static_cast<float>(nu) * omega;
+  Eigen::MatrixXf bf(width, width);
+  bf.noalias() = omega.transpose() * y;
+  Eigen::MatrixXd b = bf.cast<double>();
+  b = (0.5 * (b + b.transpose())).eval();
+  const Eigen::LLT<Eigen::MatrixXd> llt(b);
+  if (llt.info() != Eigen::Success) return false;
+  // F = Y L^-T (n x width): A + nu I ~ F F^T. Its SVD F = U S V^T through the Gram matrix
+  // F^T F = V S^2 V^T (double), U = F V S^-1 for the top k; eigenvalues S^2 - nu.
+  Eigen::MatrixXd ft = y.transpose().cast<double>();
+  llt.matrixL().solveInPlace(ft);
+  const Eigen::MatrixXf f = ft.transpose().cast<float>();
+  Eigen::MatrixXf gram_f(width, width);
+  gram_f.noalias() = f.transpose() * f;
+  Eigen::MatrixXd gram = gram_f.cast<double>();
+  gram = (0.5 * (gram + gram.transpose())).eval();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(gram);
+  if (eig.info() != Eigen::Success) return false;
+  const Eigen::VectorXd s2 = eig.eigenvalues().tail(k).reverse();
+  if (!(s2.minCoeff() > 0.0)) return false;
+  theta = (s2.array() - nu).cwiseMax(0.0);
+  Eigen::MatrixXd v = eig.eigenvectors().rightCols(k).rowwise().reverse();
+  v = v * s2.cwiseSqrt().cwiseInverse().asDiagonal();
+  u.noalias() = f * v.cast<float>();
+  if (!u.allFinite()) return false;
+  if (basis_out != nullptr) {
+    *basis_out = y;
+    if (!orthonormalize(*basis_out)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+Eigen::Index low_rank_sketch_width(Eigen::Index n, const LowRankOptions& options) {
+  return std::clamp<Eigen::Index>(
+      static_cast<Eigen::Index>(options.rank) + static_cast<Eigen::Index>(options.oversampling), 1, n);
+}
+
+bool low_rank_damped_inverse(const Eigen::MatrixXf& a, float shift, const LowRankOptions& options,
+                             Eigen::VectorXf& d_inv, Eigen::MatrixXf& w, const Eigen::MatrixXf* warm_basis,
+                             Eigen::MatrixXf* basis_out) {
+  const Eigen::Index n = a.rows();
+  const Eigen::Index width = low_rank_sketch_width(n, options);
+  const Eigen::Index k = std::clamp<Eigen::Index>(options.rank, 1, width);
+  const bool warm = options.warm_start && warm_basis != nullptr && warm_basis->rows() == n &&
+                    warm_basis->cols() == width && warm_basis->allFinite();
+  Eigen::VectorXd theta;  // the top k eigenvalue estimates, descending
+  Eigen::MatrixXf u(n, k);  // their orthonormal eigenvector estimates
+  if (!(warm && nystrom_from_basis(a, *warm_basis, k, theta, u, basis_out)) &&
+      !subspace_iteration(a, options, width, k, warm ? warm_basis : nullptr, theta, u, basis_out)) {
+    return false;
   }
   // D = residual diagonal (clipped at 0) + shift; z = D^-1/2 U theta^1/2.
   Eigen::VectorXd d(n);
