@@ -20,6 +20,13 @@ xacktr_configure_toolchain_flags()
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# Eigen never parallelises a product by itself: nn and kfac split their work over their own
+# threads (docs/CONTRIBUTING.md, "Threads"), and Eigen's parallel GEMM spin-waits once per depth
+# block, which collapses when the other core is busy. Defined for every target, so every
+# translation unit instantiates Eigen's products alike whether or not it is built with OpenMP
+# (otherwise the linker keeps one instantiation, and a thread of kfac, built without OpenMP, ran
+# OpenMP-parallel GEMMs on its own team).
+add_compile_definitions(EIGEN_DONT_PARALLELIZE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs highgui videoio)
 
 if(XACKTR_BUILD_TESTS)

@@ -301,7 +301,6 @@ void BasicNetwork<Scalar>::forward(BasicWorkspace<Scalar>& ws, std::span<const s
   }
   const int team_size =
       std::clamp(threads_ > 0 ? threads_ : detail::max_threads(), 1, static_cast<int>(ws.scratch_.size()));
-  [[maybe_unused]] const detail::SerialEigenScope serial_eigen;
   const auto& layers = layout_.layers();
   const std::size_t nc = layout_.num_convs();
   const Index n = batch;
@@ -381,7 +380,6 @@ void BasicNetwork<Scalar>::backward(BasicWorkspace<Scalar>& ws, std::span<const 
   }
   const int team_size =
       std::clamp(threads_ > 0 ? threads_ : detail::max_threads(), 1, static_cast<int>(ws.scratch_.size()));
-  [[maybe_unused]] const detail::SerialEigenScope serial_eigen;
   const bool acc = options.accumulate;
   const auto& layers = layout_.layers();
   const std::size_t nc = layout_.num_convs();

@@ -10,7 +10,7 @@
 // region costs microseconds, and far more when the other core is busy).
 #define XACKTR_NN_PARALLEL_FOR _Pragma("omp parallel for schedule(static) if (parallel_worthwhile)")
 // Splits sample chunks over `team` threads (in scope), each running its GEMMs single-threaded
-// (Eigen does not parallelise inside a parallel region). Needs `parallel_worthwhile` too.
+// (Eigen never parallelises a product: EIGEN_DONT_PARALLELIZE, root CMakeLists). Needs `parallel_worthwhile` too.
 #define XACKTR_NN_PARALLEL_CHUNKS \
   _Pragma("omp parallel for schedule(static) num_threads(team) if (parallel_worthwhile)")
 #else
@@ -50,27 +50,5 @@ inline int thread_index() noexcept {
   return 0;
 #endif
 }
-
-// Keeps Eigen from parallelising GEMMs internally while alive: Eigen's parallel GEMM synchronises
-// its threads with spin-waits once per depth block, which collapses when a core is busy with
-// something else (env threads, the other network). nn splits work itself instead (one barrier per
-// GEMM). Restores the calling thread's team size on destruction.
-class SerialEigenScope {
- public:
-#if defined(_OPENMP)
-  SerialEigenScope() noexcept : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
-  ~SerialEigenScope() { omp_set_num_threads(saved_); }
-#else
-  SerialEigenScope() noexcept = default;
-  ~SerialEigenScope() = default;
-#endif
-  SerialEigenScope(const SerialEigenScope&) = delete;
-  SerialEigenScope& operator=(const SerialEigenScope&) = delete;
-
- private:
-#if defined(_OPENMP)
-  int saved_;
-#endif
-};
 
 }  // namespace xacktr::nn::detail
