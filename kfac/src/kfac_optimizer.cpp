@@ -42,6 +42,21 @@ double dot(const float* px, const float* py, Eigen::Index n) {
   return ((lane[0] + lane[4]) + (lane[2] + lane[6])) + ((lane[1] + lane[5]) + (lane[3] + lane[7]));
 }
 
+// Runs body(half, layer, first, count) over the elements of every layer (sizes[layer] each), split
+// into two fixed halves per layer: half 0 = [0, n / 2), half 1 = the rest, the second on a helper
+// thread when `parallel`.
+template <typename Body>
+void over_layer_halves(bool parallel, const std::vector<Eigen::Index>& sizes, Body&& body) {
+  detail::run_two_way(
+      parallel,
+      [&] {
+        for (std::size_t i = 0; i < sizes.size(); ++i) body(0, i, Eigen::Index{0}, sizes[i] / 2);
+      },
+      [&] {
+        for (std::size_t i = 0; i < sizes.size(); ++i) body(1, i, sizes[i] / 2, sizes[i] - sizes[i] / 2);
+      });
+}
+
 // Greedy split of items into two groups of about equal total cost: largest first into the
 // lighter group (ties by index). Items with a negative cost get group -1. Depends on the costs only.
 std::vector<int> two_groups(const std::vector<double>& cost) {
@@ -347,16 +362,15 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
     return report;
   };
 
-  double squared = 0.0;
-  for (std::size_t i = 0; i < layers_.size(); ++i) {
-    const double layer_squared = dot(gradients[i].data(), gradients[i].data(), gradients[i].size());
-    if (!std::isfinite(layer_squared)) return skip("non-finite gradient in layer '" + layers_[i].name + "'");
-    squared += layer_squared;
-  }
-  report.gradient_norm = std::sqrt(squared);
-
   const float m = config_.momentum;
   if (cold) {
+    double squared = 0.0;
+    for (std::size_t i = 0; i < layers_.size(); ++i) {
+      const double layer_squared = dot(gradients[i].data(), gradients[i].data(), gradients[i].size());
+      if (!std::isfinite(layer_squared)) return skip("non-finite gradient in layer '" + layers_[i].name + "'");
+      squared += layer_squared;
+    }
+    report.gradient_norm = std::sqrt(squared);
     float scale = 1.0F;
     if (config_.cold_max_grad_norm > 0.0F && report.gradient_norm > config_.cold_max_grad_norm) {
       scale = static_cast<float>(config_.cold_max_grad_norm / report.gradient_norm);
@@ -374,7 +388,14 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
     return report;
   }
 
-  if (!active_) return skip("no valid preconditioner");
+  if (!active_) {
+    double squared = 0.0;
+    for (std::size_t i = 0; i < layers_.size(); ++i) {
+      squared += dot(gradients[i].data(), gradients[i].data(), gradients[i].size());
+    }
+    report.gradient_norm = std::sqrt(squared);
+    return skip("no valid preconditioner");
+  }
   // Exact-damping layers are applied serially in two fixed groups (one per thread); factored
   // layers split their own work in two. Neither split depends on compute_threads.
   const bool parallel = config_.compute_threads >= 2;
@@ -388,11 +409,30 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
   for (std::size_t i = 0; i < layers_.size(); ++i) {
     if (apply_group_[i] < 0) active_->layers[i].apply(gradients[i], update_scratch_[i], work_scratch_, parallel);
   }
-  double pg = 0.0;
-  for (std::size_t i = 0; i < layers_.size(); ++i) {
-    pg += dot(update_scratch_[i].data(), gradients[i].data(), gradients[i].size());
+  // The rest is memory-bound passes over all parameters, each split into the two fixed halves of
+  // every layer (half_passes): g.g and p.g in one pass, then the new velocity with its finiteness
+  // check, then the weights. Sums combine the halves in a fixed order: results do not depend on
+  // compute_threads.
+  const std::size_t n_layers = layers_.size();
+  std::vector<Eigen::Index> sizes(n_layers);
+  for (std::size_t i = 0; i < n_layers; ++i) sizes[i] = velocity_[i].size();
+  auto half_passes = [&](bool threads, auto&& body) { over_layer_halves(threads, sizes, body); };
+  std::vector<double> gg(2 * n_layers, 0.0), pg(2 * n_layers, 0.0);
+  half_passes(parallel, [&](int half, std::size_t i, Eigen::Index first, Eigen::Index count) {
+    const float* g = gradients[i].data() + first;
+    const float* p = update_scratch_[i].data() + first;
+    gg[2 * i + half] = dot(g, g, count);
+    pg[2 * i + half] = dot(p, g, count);
+  });
+  double squared = 0.0, pg_sum = 0.0;
+  for (std::size_t i = 0; i < n_layers; ++i) {
+    const double layer_squared = gg[2 * i] + gg[2 * i + 1];
+    if (!std::isfinite(layer_squared)) return skip("non-finite gradient in layer '" + layers_[i].name + "'");
+    squared += layer_squared;
+    pg_sum += pg[2 * i] + pg[2 * i + 1];
   }
-  report.vfv = static_cast<double>(lr) * static_cast<double>(lr) * pg;
+  report.gradient_norm = std::sqrt(squared);
+  report.vfv = static_cast<double>(lr) * static_cast<double>(lr) * pg_sum;
   if (!std::isfinite(report.vfv)) return skip("non-finite preconditioned update");
   const float scale =
       report.vfv > 0.0 ? static_cast<float>(std::min(1.0, std::sqrt(static_cast<double>(config_.kl_clip) / report.vfv)))
@@ -400,15 +440,29 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
   report.scale = scale;
   // Baselines keeps the K-FAC momentum apart from the cold one: it starts from zero.
   const float m_eff = kfac_steps_ == 0 ? 0.0F : m;
-  for (std::size_t i = 0; i < layers_.size(); ++i) {
-    update_scratch_[i] = m_eff * velocity_[i] + scale * update_scratch_[i];
-    if (!update_scratch_[i].allFinite()) return skip("non-finite update in layer '" + layers_[i].name + "'");
+  std::vector<char> finite(2 * n_layers, 1);
+  half_passes(parallel, [&](int half, std::size_t i, Eigen::Index first, Eigen::Index count) {
+    const float* v = velocity_[i].data() + first;
+    float* u = update_scratch_[i].data() + first;
+    bool ok = true;
+    for (Eigen::Index k = 0; k < count; ++k) {
+      u[k] = m_eff * v[k] + scale * u[k];
+      ok &= std::isfinite(u[k]);
+    }
+    finite[2 * i + half] = ok ? 1 : 0;
+  });
+  for (std::size_t i = 0; i < n_layers; ++i) {
+    if (finite[2 * i] == 0 || finite[2 * i + 1] == 0) {
+      return skip("non-finite update in layer '" + layers_[i].name + "'");
+    }
   }
   const float step_size = lr * (1.0F - m);
-  for (std::size_t i = 0; i < layers_.size(); ++i) {
-    velocity_[i].swap(update_scratch_[i]);
-    weights[i] -= step_size * velocity_[i];
-  }
+  for (std::size_t i = 0; i < n_layers; ++i) velocity_[i].swap(update_scratch_[i]);
+  half_passes(parallel, [&](int, std::size_t i, Eigen::Index first, Eigen::Index count) {
+    const float* v = velocity_[i].data() + first;
+    float* w = weights[i].data() + first;
+    for (Eigen::Index k = 0; k < count; ++k) w[k] -= step_size * v[k];
+  });
   ++kfac_steps_;
   report.kind = UpdateReport::Kind::kKfac;
   return report;
