@@ -43,13 +43,39 @@ namespace {
 
 // True when rows are finite and every partial sum of products in rows^T rows stays far from
 // float overflow (rows * max|x|^2 < FLT_MAX / 16), so an in-place rank update cannot produce a
-// non-finite value.
+// non-finite value. One vectorisable pass per row: max |x| in 8 lanes, and a sum of x * 0 that is
+// NaN as soon as any x is infinite or NaN.
 template <typename Rows>
 bool bounded_rows(const Rows& rows) {
   if (rows.size() == 0) return true;
-  if (!rows.allFinite()) return false;
-  const double max_abs = rows.cwiseAbs().maxCoeff();
-  return max_abs * max_abs * static_cast<double>(rows.rows()) < static_cast<double>(FLT_MAX) / 16.0;
+  constexpr Eigen::Index kLanes = 8;
+  float max_abs[kLanes] = {};
+  float poison[kLanes] = {};
+  const Eigen::Index cols = rows.cols();
+  const Eigen::Index blocked = cols - cols % kLanes;
+  for (Eigen::Index r = 0; r < rows.rows(); ++r) {
+    const float* x = rows.data() + r * rows.outerStride();
+    for (Eigen::Index j = 0; j < blocked; j += kLanes) {
+      for (Eigen::Index k = 0; k < kLanes; ++k) {
+        const float v = std::fabs(x[j + k]);
+        max_abs[k] = v > max_abs[k] ? v : max_abs[k];
+        poison[k] += x[j + k] * 0.0F;
+      }
+    }
+    for (Eigen::Index j = blocked; j < cols; ++j) {
+      const float v = std::fabs(x[j]);
+      max_abs[0] = v > max_abs[0] ? v : max_abs[0];
+      poison[0] += x[j] * 0.0F;
+    }
+  }
+  float largest = 0.0F, sum = 0.0F;
+  for (Eigen::Index k = 0; k < kLanes; ++k) {
+    largest = std::max(largest, max_abs[k]);
+    sum += poison[k];
+  }
+  if (!std::isfinite(sum) || !std::isfinite(largest)) return false;
+  const double m = largest;
+  return m * m * static_cast<double>(rows.rows()) < static_cast<double>(FLT_MAX) / 16.0;
 }
 
 // Lower triangle of target <- w * target + scale * rows^T rows, in place (syrk).
