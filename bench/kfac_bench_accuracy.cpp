@@ -237,25 +237,40 @@ void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& 
               exact_refresh, exact_apply);
   std::printf("%-5s %-5s | %9s %9s | %-17s | %-17s\n", "rank", "iters", "refresh s", "apply s", "iid: rel.err cos",
               "fisher: rel.err cos");
+  // Refresh and apply thread CPU and errors of one approximation; false if its refresh failed.
+  struct Measured {
+    double refresh = 0.0, apply = 0.0;
+    Eigen::Index g_kept = 0;
+  };
+  auto measure = [&](const LowRankOptions& options, Measured& m, std::string& text) {
+    LayerPreconditioner approx;
+    double start = thread_seconds();
+    if (!approx.compute(InverseMethod::kLowRankFactoredDamping, a, g, damping, &failure, options)) {
+      text = "failed: " + failure;
+      return false;
+    }
+    m.refresh = thread_seconds() - start;
+    Eigen::MatrixXf q_iid, q_fisher;
+    start = thread_seconds();
+    approx.apply(iid, q_iid, work);
+    m.apply = thread_seconds() - start;
+    approx.apply(fisher, q_fisher, work);
+    m.g_kept = approx.g_v.cols() == 0 ? out : approx.g_v.cols();
+    char line[160];
+    std::snprintf(line, sizeof line, "%9.3f %9.4f | %8.4f %8.5f | %8.4f %8.5f", m.refresh, m.apply, rel(q_iid, p_iid),
+                  cosine(q_iid, p_iid), rel(q_fisher, p_fisher), cosine(q_fisher, p_fisher));
+    text = line;
+    return true;
+  };
   for (const int rank : {64, 128, 256, 512}) {
     for (const int iters : {1, 2}) {
       LowRankOptions options = dense_g();  // the A side alone
       options.rank = rank;
       options.power_iterations = iters;
-      LayerPreconditioner approx;
-      t0 = thread_seconds();
-      if (!approx.compute(InverseMethod::kLowRankFactoredDamping, a, g, damping, &failure, options)) {
-        std::printf("%-5d %-5d | failed: %s\n", rank, iters, failure.c_str());
-        continue;
-      }
-      const double refresh = thread_seconds() - t0;
-      Eigen::MatrixXf q_iid, q_fisher;
-      t0 = thread_seconds();
-      approx.apply(iid, q_iid, work);
-      const double apply = thread_seconds() - t0;
-      approx.apply(fisher, q_fisher, work);
-      std::printf("%-5d %-5d | %9.3f %9.4f | %8.4f %8.5f | %8.4f %8.5f\n", rank, iters, refresh, apply,
-                  rel(q_iid, p_iid), cosine(q_iid, p_iid), rel(q_fisher, p_fisher), cosine(q_fisher, p_fisher));
+      Measured m;
+      std::string text;
+      (void)measure(options, m, text);
+      std::printf("%-5d %-5d | %s\n", rank, iters, text.c_str());
     }
   }
   // The G side's truncation at the default A side (rank 256, 1 power iteration).
@@ -264,21 +279,11 @@ void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& 
   for (const float tolerance : {0.0F, 0.01F, 0.02F, 0.05F, 0.1F}) {
     LowRankOptions options;
     options.g_tolerance = tolerance;
-    LayerPreconditioner approx;
-    t0 = thread_seconds();
-    if (!approx.compute(InverseMethod::kLowRankFactoredDamping, a, g, damping, &failure, options)) {
-      std::printf("%-9.3g | failed: %s\n", static_cast<double>(tolerance), failure.c_str());
-      continue;
-    }
-    const double refresh = thread_seconds() - t0;
-    Eigen::MatrixXf q_iid, q_fisher;
-    t0 = thread_seconds();
-    approx.apply(iid, q_iid, work);
-    const double apply = thread_seconds() - t0;
-    approx.apply(fisher, q_fisher, work);
-    std::printf("%-9.3g %-6ld | %9.3f %9.4f | %8.4f %8.5f | %8.4f %8.5f\n", static_cast<double>(tolerance),
-                static_cast<long>(approx.g_v.cols() == 0 ? out : approx.g_v.cols()), refresh, apply, rel(q_iid, p_iid),
-                cosine(q_iid, p_iid), rel(q_fisher, p_fisher), cosine(q_fisher, p_fisher));
+    Measured m;
+    std::string text;
+    const bool ok = measure(options, m, text);
+    std::printf("%-9.3g %-6ld | %s\n", static_cast<double>(tolerance), static_cast<long>(ok ? m.g_kept : 0),
+                text.c_str());
   }
 }
 

@@ -87,6 +87,14 @@ double trace_mean(const Eigen::MatrixXf& m) {
   return sum / static_cast<double>(m.rows());
 }
 
+// x^T y (a float GEMM) in double, symmetrised: the small projected matrices of the range finders.
+Eigen::MatrixXd symmetric_product(const Eigen::MatrixXf& x, const Eigen::MatrixXf& y) {
+  Eigen::MatrixXf product(x.cols(), y.cols());
+  product.noalias() = x.transpose() * y;
+  const Eigen::MatrixXd d = product.cast<double>();
+  return 0.5 * (d + d.transpose());
+}
+
 // Randomized subspace iteration (Halko, Martinsson & Tropp 2011, Alg. 4.4) from a fixed
 // Gaussian test matrix (options.power_iterations iterations), or one iteration from `start`, then
 // Rayleigh-Ritz in the final basis: options.power_iterations + 2 products with a cold, 2 warm.
@@ -112,11 +120,7 @@ bool subspace_iteration(const Eigen::MatrixXf& a, const LowRankOptions& options,
   }
   if (!orthonormalize(y)) return false;
   q.noalias() = a * y;
-  Eigen::MatrixXf bf(width, width);
-  bf.noalias() = y.transpose() * q;
-  Eigen::MatrixXd b = bf.cast<double>();
-  b = (0.5 * (b + b.transpose())).eval();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(b);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(symmetric_product(y, q));
   if (eig.info() != Eigen::Success) return false;
   // Ascending eigenvalues: the top k are the last k.
   theta = eig.eigenvalues().tail(k).reverse().cwiseMax(0.0);
@@ -141,25 +145,18 @@ bool nystrom_from_basis(const Eigen::MatrixXf& a, const Eigen::MatrixXf& omega, 
   const Eigen::Index n = a.rows(), width = omega.cols();
   Eigen::MatrixXf y(n, width);
   y.noalias() = a * omega;
-  const double nu = std::sqrt(static_cast<double>(n)) * static_cast<double>(FLT_EPSILON) * static_cast<double>(y.norm());
+  const double nu =
+      std::sqrt(static_cast<double>(n)) * static_cast<double>(FLT_EPSILON) * static_cast<double>(y.norm());
   if (!(nu > 0.0) || !std::isfinite(nu)) return false;
   y += static_cast<float>(nu) * omega;
-  Eigen::MatrixXf bf(width, width);
-  bf.noalias() = omega.transpose() * y;
-  Eigen::MatrixXd b = bf.cast<double>();
-  b = (0.5 * (b + b.transpose())).eval();
-  const Eigen::LLT<Eigen::MatrixXd> llt(b);
+  const Eigen::LLT<Eigen::MatrixXd> llt(symmetric_product(omega, y));
   if (llt.info() != Eigen::Success) return false;
   // F = Y L^-T (n x width): A + nu I ~ F F^T. Its SVD F = U S V^T through the Gram matrix
   // F^T F = V S^2 V^T (double), U = F V S^-1 for the top k; eigenvalues S^2 - nu.
   Eigen::MatrixXd ft = y.transpose().cast<double>();
   llt.matrixL().solveInPlace(ft);
   const Eigen::MatrixXf f = ft.transpose().cast<float>();
-  Eigen::MatrixXf gram_f(width, width);
-  gram_f.noalias() = f.transpose() * f;
-  Eigen::MatrixXd gram = gram_f.cast<double>();
-  gram = (0.5 * (gram + gram.transpose())).eval();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(gram);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(symmetric_product(f, f));
   if (eig.info() != Eigen::Success) return false;
   const Eigen::VectorXd s2 = eig.eigenvalues().tail(k).reverse();
   if (!(s2.minCoeff() > 0.0)) return false;
@@ -190,7 +187,7 @@ bool low_rank_damped_inverse(const Eigen::MatrixXf& a, float shift, const LowRan
   const Eigen::Index k = std::clamp<Eigen::Index>(options.rank, 1, width);
   const bool warm = options.warm_start && warm_basis != nullptr && warm_basis->rows() == n &&
                     warm_basis->cols() == width && warm_basis->allFinite();
-  Eigen::VectorXd theta;  // the top k eigenvalue estimates, descending
+  Eigen::VectorXd theta;    // the top k eigenvalue estimates, descending
   Eigen::MatrixXf u(n, k);  // their orthonormal eigenvector estimates
   if (!(warm && nystrom_from_basis(a, *warm_basis, k, theta, u, basis_out)) &&
       !subspace_iteration(a, options, width, k, warm ? warm_basis : nullptr, theta, u, basis_out)) {
