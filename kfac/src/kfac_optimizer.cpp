@@ -363,7 +363,9 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
   };
 
   const float m = config_.momentum;
-  if (cold) {
+  // K-FAC steps check the gradient inside their fused pass after preconditioning; the other two
+  // paths check it here first.
+  if (cold || !active_) {
     double squared = 0.0;
     for (std::size_t i = 0; i < layers_.size(); ++i) {
       const double layer_squared = dot(gradients[i].data(), gradients[i].data(), gradients[i].size());
@@ -371,6 +373,8 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
       squared += layer_squared;
     }
     report.gradient_norm = std::sqrt(squared);
+  }
+  if (cold) {
     float scale = 1.0F;
     if (config_.cold_max_grad_norm > 0.0F && report.gradient_norm > config_.cold_max_grad_norm) {
       scale = static_cast<float>(config_.cold_max_grad_norm / report.gradient_norm);
@@ -388,14 +392,7 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
     return report;
   }
 
-  if (!active_) {
-    double squared = 0.0;
-    for (std::size_t i = 0; i < layers_.size(); ++i) {
-      squared += dot(gradients[i].data(), gradients[i].data(), gradients[i].size());
-    }
-    report.gradient_norm = std::sqrt(squared);
-    return skip("no valid preconditioner");
-  }
+  if (!active_) return skip("no valid preconditioner");
   // Exact-damping layers are applied serially in two fixed groups (one per thread); factored
   // layers split their own work in two. Neither split depends on compute_threads.
   const bool parallel = config_.compute_threads >= 2;

@@ -46,7 +46,6 @@ bool damped_inverse(const Eigen::MatrixXf& m, float shift, Eigen::MatrixXf& inve
   return inverse.allFinite();
 }
 
-// Replaces the columns of y by an orthonormal basis of their span (thin Householder QR).
 // g_inv ~ c I + v diag(s) v^T (LayerPreconditioner::g_v): g_inv's eigenvalues l_0 <= ... <= l_max;
 // the smallest k (G's largest) are kept, the rest replaced by c = 2 l_k l_max / (l_k + l_max),
 // whose relative error over [l_k, l_max] is at most (l_max - l_k) / (l_max + l_k) <= tolerance.
@@ -75,6 +74,7 @@ void truncate_g_inverse(const Eigen::MatrixXf& g_inv, float tolerance, Eigen::Ma
   c = shared;
 }
 
+// Replaces the columns of y by an orthonormal basis of their span (thin Householder QR).
 bool orthonormalize(Eigen::MatrixXf& y) {
   const Eigen::HouseholderQR<Eigen::MatrixXf> qr(y);
   y = qr.householderQ() * Eigen::MatrixXf::Identity(y.rows(), y.cols());

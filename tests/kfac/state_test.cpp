@@ -207,19 +207,28 @@ TEST(KfacState, DamagedStateIsRejectedAndChangesNothing) {
   expect_rejected(state_of(other));
 }
 
+// Drives `x` and `y` through 30 updates of the same stream, `around_y` called before and after
+// each of y's updates, and expects identical refreshes, scales, weights and states.
+template <typename AroundY>
+void expect_lockstep(KfacOptimizer& x, KfacOptimizer& y, AroundY&& around_y) {
+  Driver dx, dy;
+  for (int u = 0; u < 30; ++u) {
+    const UpdateReport rx = dx.update(x);
+    around_y();
+    const UpdateReport ry = dy.update(y);
+    around_y();
+    EXPECT_EQ(rx.refreshed, ry.refreshed) << u;
+    EXPECT_EQ(rx.scale, ry.scale) << u;
+  }
+  for (std::size_t i = 0; i < kNet.size(); ++i) EXPECT_EQ(dx.weights[i], dy.weights[i]);
+  EXPECT_EQ(state_of(x), state_of(y));
+}
+
 // The background thread computes exactly what the inline refresh computes, at the same updates.
 TEST(KfacBackground, RefreshThreadGivesBitIdenticalResultsToInline) {
   KfacOptimizer inline_opt(kNet, net_config(false));
   KfacOptimizer threaded(kNet, net_config(true));
-  Driver di, dt;
-  for (int u = 0; u < 30; ++u) {
-    const UpdateReport ri = di.update(inline_opt);
-    const UpdateReport rt = dt.update(threaded);
-    EXPECT_EQ(ri.refreshed, rt.refreshed) << u;
-    EXPECT_EQ(ri.scale, rt.scale) << u;
-  }
-  for (std::size_t i = 0; i < kNet.size(); ++i) EXPECT_EQ(di.weights[i], dt.weights[i]);
-  EXPECT_EQ(state_of(inline_opt), state_of(threaded));
+  expect_lockstep(inline_opt, threaded, [] {});
 }
 
 // finish_background_refresh() at any update (benchmarks call it between timed blocks) waits for
@@ -227,17 +236,7 @@ TEST(KfacBackground, RefreshThreadGivesBitIdenticalResultsToInline) {
 TEST(KfacBackground, FinishingARefreshEarlyChangesNothing) {
   KfacOptimizer plain(kNet, net_config(true));
   KfacOptimizer finished(kNet, net_config(true));
-  Driver dp, df;
-  for (int u = 0; u < 30; ++u) {
-    const UpdateReport rp = dp.update(plain);
-    finished.finish_background_refresh();
-    const UpdateReport rf = df.update(finished);
-    finished.finish_background_refresh();
-    EXPECT_EQ(rp.refreshed, rf.refreshed) << u;
-    EXPECT_EQ(rp.scale, rf.scale) << u;
-  }
-  for (std::size_t i = 0; i < kNet.size(); ++i) EXPECT_EQ(dp.weights[i], df.weights[i]);
-  EXPECT_EQ(state_of(plain), state_of(finished));
+  expect_lockstep(plain, finished, [&] { finished.finish_background_refresh(); });
 }
 
 // Destroying an optimizer with a refresh in flight joins the worker cleanly.
