@@ -481,9 +481,12 @@ TrainProgress Trainer::run() {
                 static_cast<long long>(m.book.update), e.mean_return, e.median_return, config_.eval_episodes);
   };
 
+  // The inference thread counts as blocked from the moment it hands a rollout over: the push
+  // wakes the learner, which may take this thread's core before it could read the clock again,
+  // and that time is the learner's (so the synchronous busy shares never overlap).
+  auto wait_from = Clock::now();
   while (pushed < total_updates && !stop_requested_.load(std::memory_order_relaxed)) {
     // Policy version for rollout `pushed`: exactly `pushed` (synchronous) or at least pushed-1.
-    auto wait_from = Clock::now();
     const std::int64_t need = pipelined ? std::max<std::int64_t>(0, pushed - 1) : pushed;
     m.fetch_params(static_cast<std::uint64_t>(need));
     if (pipelined) m.fetch_newest();
@@ -513,13 +516,13 @@ TrainProgress Trainer::run() {
     r.index = pushed;
     r.policy_version = m.inference_version;
     m.collect_rollout(r, step_actions);
+    wait_from = Clock::now();
     (void)full.push(idx);
     ++pushed;
   }
   full.close();
-  const auto join_from = Clock::now();
   learner_thread.join();
-  waiting += seconds_since(join_from);
+  waiting += seconds_since(wait_from);
   drain_stats(pushed);
   if (tty) std::printf("\n");
   if (config_.eval_interval_updates > 0) run_evaluation();
