@@ -292,6 +292,7 @@ struct UpdateSeconds {
 struct Side {
   std::vector<UpdateSeconds> updates;
   std::vector<double> block_wall, block_cpu;
+  double finish_wall = 0.0;  // seconds in the blocks' `finish` (K-FAC: the refresh still running)
   int kfac_steps = 0;  // K-FAC side: timed updates that were K-FAC steps (not cold / skipped)
 };
 
@@ -363,7 +364,9 @@ void timed_block(Side& side, int count, Update&& update, Finish&& finish) {
   const double cpu0 = process_cpu_seconds();
   const double wall0 = wall_seconds();
   for (int i = 0; i < count; ++i) side.updates.push_back(update());
+  const double finish0 = wall_seconds();
   finish();
+  side.finish_wall += wall_seconds() - finish0;
   side.block_wall.push_back(wall_seconds() - wall0);
   side.block_cpu.push_back(process_cpu_seconds() - cpu0);
 }
@@ -475,6 +478,7 @@ int run_learner(int updates, int warmup, int block, int threads, const KfacConfi
             mean_of(sgd.updates, &UpdateSeconds::backward));
   print_row("optimizer step (K-FAC: + refresh waits)", mean_of(kf.updates, &UpdateSeconds::step),
             mean_of(sgd.updates, &UpdateSeconds::step));
+  print_row("waiting at block ends for the refresh", kf.finish_wall / timed, 0.0);
   const double kf_wall = sum(kf.block_wall) / timed, sgd_wall = sum(sgd.block_wall) / timed;
   const double kf_cpu = sum(kf.block_cpu) / timed, sgd_cpu = sum(sgd.block_cpu) / timed;
   print_row("full update, wall (timed blocks)", kf_wall, sgd_wall);

@@ -107,7 +107,7 @@ bool live_fc_factors(const std::string& path, Eigen::MatrixXf& a, Eigen::MatrixX
               static_cast<long long>(updates));
   for (std::uint32_t i = 0; i < count; ++i) {
     KroneckerFactors f(shapes[i]);
-    f.load(r);
+    f.load(r, version);
     std::vector<float> velocity(static_cast<std::size_t>(shapes[i].out) *
                                 static_cast<std::size_t>(shapes[i].in_with_bias));
     r.get_array(std::span(velocity), "velocity");

@@ -41,13 +41,12 @@ KroneckerFactors::KroneckerFactors(const LayerShape& shape)
 
 namespace {
 
-// True when rows are finite and every partial sum of products in rows^T rows stays far from
-// float overflow (rows * max|x|^2 < FLT_MAX / 16), so an in-place rank update cannot produce a
-// non-finite value. One vectorisable pass per row: max |x| in 8 lanes, and a sum of x * 0 that is
-// NaN as soon as any x is infinite or NaN.
+// rows * max|x|^2 (a bound on every |entry| of rows^T rows and on every partial sum in it), or
+// +infinity when a value is not finite. One vectorisable pass per row: max |x| in 8 lanes, and a
+// sum of x * 0 that is NaN as soon as any x is infinite or NaN.
 template <typename Rows>
-bool bounded_rows(const Rows& rows) {
-  if (rows.size() == 0) return true;
+double product_bound(const Rows& rows) {
+  if (rows.size() == 0) return 0.0;
   constexpr Eigen::Index kLanes = 8;
   float max_abs[kLanes] = {};
   float poison[kLanes] = {};
@@ -73,19 +72,51 @@ bool bounded_rows(const Rows& rows) {
     largest = std::max(largest, max_abs[k]);
     sum += poison[k];
   }
-  if (!std::isfinite(sum) || !std::isfinite(largest)) return false;
+  if (!std::isfinite(sum) || !std::isfinite(largest)) return HUGE_VAL;
   const double m = largest;
-  return m * m * static_cast<double>(rows.rows()) < static_cast<double>(FLT_MAX) / 16.0;
+  return m * m * static_cast<double>(rows.rows());
 }
 
-// Lower triangle of target <- w * target + scale * rows^T rows, in place (syrk).
+// Every stored value and every partial sum of a fast fold stays below this (far from FLT_MAX).
+constexpr double kStoredLimit = static_cast<double>(FLT_MAX) / 16.0;
+
+double max_abs_lower(const Eigen::MatrixXf& m) {
+  double largest = 0.0;
+  for (Eigen::Index j = 0; j < m.cols(); ++j) {
+    largest = std::max(largest, static_cast<double>(m.col(j).tail(m.rows() - j).cwiseAbs().maxCoeff()));
+  }
+  return largest;
+}
+
+// Lower triangle of target += coefficient * rows^T rows, in place (syrk).
 template <typename Rows>
-void fold_lower(Eigen::MatrixXf& target, const Rows& rows, float w, float scale) {
-  target.triangularView<Eigen::Lower>() *= w;
-  target.selfadjointView<Eigen::Lower>().rankUpdate(rows.transpose(), scale);
+void fold_lower(Eigen::MatrixXf& target, const Rows& rows, double coefficient) {
+  target.selfadjointView<Eigen::Lower>().rankUpdate(rows.transpose(), static_cast<float>(coefficient));
+}
+
+Eigen::MatrixXf scaled_full(const Eigen::MatrixXf& lower, double scale) {
+  Eigen::MatrixXf m = lower.selfadjointView<Eigen::Lower>();
+  if (scale != 1.0) m *= static_cast<float>(scale);
+  return m;
 }
 
 }  // namespace
+
+Eigen::MatrixXf KroneckerFactors::a() const { return scaled_full(a_, scale_); }
+Eigen::MatrixXf KroneckerFactors::g() const { return scaled_full(g_, scale_); }
+
+void KroneckerFactors::copy_lower(Eigen::MatrixXf& a_out, Eigen::MatrixXf& g_out) const {
+  const auto s = static_cast<float>(scale_);
+  a_out.resize(a_.rows(), a_.cols());
+  g_out.resize(g_.rows(), g_.cols());
+  if (scale_ == 1.0) {
+    a_out = a_;
+    g_out = g_;
+  } else {
+    a_out.noalias() = s * a_;
+    g_out.noalias() = s * g_;
+  }
+}
 
 bool KroneckerFactors::accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows,
                                   const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size, float decay,
@@ -104,10 +135,27 @@ bool KroneckerFactors::accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows,
       Eigen::OuterStride<>(a_rows.outerStride() * stride));
   const float a_scale = 1.0F / static_cast<float>(used);
   const float g_scale = 1.0F / n_examples;
-  if (bounded_rows(g_rows) && bounded_rows(picked)) {
-    // Both batch covariances are finite: fold in place, no batch matrix, no mirroring.
-    fold_lower(g_, g_rows, w, (1.0F - w) * g_scale);
-    fold_lower(a_, picked, w, (1.0F - w) * a_scale);
+  // Lazy decay: scale_ *= w, or renormalise (stored *= scale_ * w, scale_ = 1) below kMinScale.
+  const double next_scale = scale_ * static_cast<double>(w);
+  const bool renormalise = next_scale < kMinScale;
+  const double fold = static_cast<double>(1.0F - w) / (renormalise ? 1.0 : next_scale);
+  const double keep = renormalise ? next_scale : 1.0;
+  // Bounds on the rank update's unscaled partial sums and on the stored values after the fold
+  // (stored_bound_: on the values before it).
+  const double a_products = product_bound(picked), g_products = product_bound(g_rows);
+  const double a_bound = stored_bound_[0] * keep + fold * a_scale * a_products;
+  const double g_bound = stored_bound_[1] * keep + fold * g_scale * g_products;
+  if (std::max({a_products, g_products, a_bound, g_bound}) < kStoredLimit) {
+    // Both batch covariances are finite and nothing can overflow: fold in place, no batch
+    // matrix, no mirroring.
+    if (renormalise) {
+      a_.triangularView<Eigen::Lower>() *= static_cast<float>(next_scale);
+      g_.triangularView<Eigen::Lower>() *= static_cast<float>(next_scale);
+    }
+    scale_ = renormalise ? 1.0 : next_scale;
+    stored_bound_ = {a_bound, g_bound};
+    fold_lower(g_, g_rows, fold * g_scale);
+    fold_lower(a_, picked, fold * a_scale);
     ++batches_;
     return true;
   }
@@ -124,9 +172,13 @@ bool KroneckerFactors::accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows,
     *reason = "non-finite A-side (input) statistics";
     return false;
   }
-  // A convex combination of finite values stays finite.
-  a_.triangularView<Eigen::Lower>() = w * a_ + (1.0F - w) * scratch;
-  g_.triangularView<Eigen::Lower>() = w * g_ + (1.0F - w) * g_batch;
+  // A convex combination of finite values (w * factor + (1 - w) * batch) stays finite. The scale
+  // is folded in (restarts at 1).
+  const auto old_weight = static_cast<float>(scale_ * static_cast<double>(w));
+  a_.triangularView<Eigen::Lower>() = old_weight * a_ + (1.0F - w) * scratch;
+  g_.triangularView<Eigen::Lower>() = old_weight * g_ + (1.0F - w) * g_batch;
+  scale_ = 1.0;
+  stored_bound_ = {max_abs_lower(a_), max_abs_lower(g_)};
   ++batches_;
   return true;
 }
@@ -145,17 +197,29 @@ void get_matrix(ByteReader& in, Eigen::MatrixXf& m, std::string_view what) {
 
 void KroneckerFactors::save(ByteWriter& out) const {
   out.put(static_cast<std::int64_t>(batches_));
-  put_matrix(out, a());
-  put_matrix(out, g());
+  out.put(scale_);
+  put_matrix(out, scaled_full(a_, 1.0));
+  put_matrix(out, scaled_full(g_, 1.0));
 }
 
-void KroneckerFactors::load(ByteReader& in) {
+void KroneckerFactors::load(ByteReader& in, std::uint32_t version) {
   const auto batches = in.get_in_range<std::int64_t>(0, INT64_MAX, "factor batch count");
+  double scale = 1.0;
+  if (version >= 5) {
+    const std::size_t at = in.position();
+    scale = in.get<double>();
+    if (!(scale >= kMinScale && scale <= 1.0)) {
+      throw_bad_input(in.source(), "at byte " + std::to_string(at) + ": factor scale " + std::to_string(scale) +
+                                       " is outside [2^-20, 1]");
+    }
+  }
   Eigen::MatrixXf a(a_.rows(), a_.cols());
   Eigen::MatrixXf g(g_.rows(), g_.cols());
   get_matrix(in, a, "A factor");
   get_matrix(in, g, "G factor");
   batches_ = batches;
+  scale_ = scale;
+  stored_bound_ = {max_abs_lower(a), max_abs_lower(g)};
   a_.swap(a);
   g_.swap(g);
 }

@@ -217,10 +217,7 @@ std::unique_ptr<RefreshJob> KfacOptimizer::make_job(std::int64_t consume_at) con
   std::unique_ptr<RefreshJob> job = spare_job_ ? std::move(spare_job_) : std::make_unique<RefreshJob>();
   job->a.resize(factors_.size());
   job->g.resize(factors_.size());
-  for (std::size_t i = 0; i < factors_.size(); ++i) {
-    job->a[i] = factors_[i].a_lower();
-    job->g[i] = factors_[i].g_lower();
-  }
+  for (std::size_t i = 0; i < factors_.size(); ++i) factors_[i].copy_lower(job->a[i], job->g[i]);
   job->warm_bases.clear();
   job->result = PreconditionerSet{};
   job->methods = methods_;

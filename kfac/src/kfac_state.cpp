@@ -13,8 +13,10 @@ namespace xacktr::kfac {
 namespace {
 
 // 2: velocity in column-major order; 3: low-rank A preconditioner records (method 2);
-// 4: factored records hold the dense damped G inverse, low-rank records their Ritz basis.
-constexpr std::uint32_t kStateVersion = 4;
+// 4: factored records hold the dense damped G inverse, low-rank records their Ritz basis;
+// 5: each layer's factors carry their lazy-decay scale (f64). Version 4 is still read (scale 1).
+constexpr std::uint32_t kStateVersion = 5;
+constexpr std::uint32_t kOldestReadableVersion = 4;
 
 std::string shape_text(int in, int out, int locations) {
   return std::to_string(in) + "x" + std::to_string(out) + "@" + std::to_string(locations);
@@ -70,10 +72,10 @@ void KfacOptimizer::load_state(ByteReader& in) { commit_state(stage_state(in)); 
 KfacOptimizer::StagedStatePtr KfacOptimizer::stage_state(ByteReader& in) const {
   const std::size_t version_at = in.position();
   const auto version = in.get<std::uint32_t>();
-  if (version != kStateVersion) {
+  if (version < kOldestReadableVersion || version > kStateVersion) {
     throw_bad_input(in.source(), "at byte " + std::to_string(version_at) + ": kfac state version " +
-                                     std::to_string(version) + ", this build reads only version " +
-                                     std::to_string(kStateVersion) +
+                                     std::to_string(version) + ", this build reads only versions " +
+                                     std::to_string(kOldestReadableVersion) + " to " + std::to_string(kStateVersion) +
                                      (version < kStateVersion ? " (an older checkpoint; start a new run)" : ""));
   }
   const auto count = in.get<std::uint32_t>();
@@ -95,7 +97,7 @@ KfacOptimizer::StagedStatePtr KfacOptimizer::stage_state(ByteReader& in) const {
   std::vector<KroneckerFactors> factors = factors_;
   std::vector<Eigen::MatrixXf> velocity = velocity_;
   for (std::size_t i = 0; i < layers_.size(); ++i) {
-    factors[i].load(in);
+    factors[i].load(in, version);
     const std::size_t at = in.position();
     in.get_array(std::span<float>(velocity[i].data(), static_cast<std::size_t>(velocity[i].size())), "velocity");
     if (!velocity[i].allFinite()) in.fail("non-finite velocity (record at byte " + std::to_string(at) + ")");

@@ -195,6 +195,47 @@ TEST(KfacFactors, PlainAverageDuringColdIterationsThenExponentialDecay) {
   EXPECT_EQ(opt.factors(0).batches(), 5);
 }
 
+// Lazy decay over many batches: the stored matrices are renormalised whenever the scale would
+// fall below 2^-20 (every ~1,380 batches at decay 0.99), and the factors stay the explicit running
+// average throughout, also across a batch that takes the checked (non-fast) path.
+TEST(KfacFactors, LazyDecayRenormalisesAndKeepsTheRunningAverage) {
+  Rng rng(23);
+  KfacConfig config = test_config();
+  config.cold_iterations = 2;
+  config.stats_decay = 0.99F;
+  KfacOptimizer opt({{LayerKind::kFullyConnected, 3, 2, 1, "fc"}}, config);
+  Eigen::MatrixXd expected_a = Eigen::MatrixXd::Zero(3, 3), expected_g = Eigen::MatrixXd::Zero(2, 2);
+  int renormalisations = 0;
+  double previous_scale = 1.0;
+  for (int b = 0; b < 3000; ++b) {
+    RowMatrixXf a = random_inputs(rng, 4, 3);
+    const RowMatrixXf g = random_rows(rng, 4, 2);
+    // Huge (but finite) rows take the checked path, which folds the scale in.
+    if (b == 2000) a(0, 0) = 1e19F;
+    ASSERT_TRUE(opt.accumulate_statistics(0, a, g, 4));
+    const double w = b < 2 ? static_cast<double>(b) / (b + 1) : 0.99;
+    expected_a = w * expected_a + (1 - w) * a.cast<double>().transpose() * a.cast<double>() / 4.0;
+    expected_g = w * expected_g + (1 - w) * g.cast<double>().transpose() * g.cast<double>() / 4.0;
+    if (b == 2000) {
+      EXPECT_EQ(opt.factors(0).scale(), 1.0);
+    }
+    const double scale = opt.factors(0).scale();
+    ASSERT_GE(scale, KroneckerFactors::kMinScale);
+    ASSERT_LE(scale, 1.0);
+    if (scale > previous_scale && b != 2000) ++renormalisations;
+    previous_scale = scale;
+  }
+  EXPECT_EQ(renormalisations, 1);  // near batch 1,380; the 1,000 after the checked one need none
+  // Entry by entry (the huge row's entries dwarf the others).
+  const Eigen::ArrayXXd got_a = opt.factors(0).a().cast<double>().array();
+  const Eigen::ArrayXXd got_g = opt.factors(0).g().cast<double>().array();
+  EXPECT_TRUE(((got_a - expected_a.array()).abs() <= 1e-4 * expected_a.array().abs() + 1e-7).all())
+      << got_a << "\n" << expected_a;
+  EXPECT_TRUE(((got_g - expected_g.array()).abs() <= 1e-4 * expected_g.array().abs() + 1e-7).all())
+      << got_g << "\n" << expected_g;
+  EXPECT_EQ(opt.factors(0).batches(), 3000);
+}
+
 // Conv A from every stride-th patch row: one batch gives 1/rows_used sum over rows o, o+s, ...
 // (o = batches so far mod s); the same batch s times in the plain-averaging phase gives exactly
 // the full-row A. G always uses every row. Fully connected layers ignore the stride.

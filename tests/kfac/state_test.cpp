@@ -192,13 +192,14 @@ TEST(KfacState, DamagedStateIsRejectedAndChangesNothing) {
     ByteReader in(old_version, "ckpt/run.ckpt (kfac)");
     target.load_state(in);
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("kfac state version 3, this build reads only version 4 (an older"),
+    EXPECT_NE(std::string(e.what()).find("kfac state version 3, this build reads only versions 4 to 5 (an older"),
               std::string::npos)
         << e.what();
   }
   auto nan_factor = good;
-  // First A-factor value of layer 0: after version, count, 4 x 13-byte shapes, 2 counters, batches.
-  const std::size_t a0 = 4 + 4 + 4 * 13 + 8 + 8 + 8;
+  // First A-factor value of layer 0: after version, count, 4 x 13-byte shapes, 2 counters,
+  // batches, scale.
+  const std::size_t a0 = 4 + 4 + 4 * 13 + 8 + 8 + 8 + 8;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   std::memcpy(nan_factor.data() + a0, &nan, sizeof nan);
   expect_rejected(nan_factor);
@@ -331,6 +332,57 @@ TEST(KfacState, StageThenCommitEqualsLoad) {
   EXPECT_EQ(state_of(target), fresh);
   target.commit_state(std::move(staged));
   EXPECT_EQ(state_of(target), saved);
+}
+
+// A version 4 state (before lazy decay: the factors themselves, no scale) still loads, with every
+// scale 1 and the same factors; the run goes on from it.
+TEST(KfacState, VersionFourStateLoadsWithUnitScales) {
+  KfacOptimizer source(kNet, net_config(false));
+  Driver d;
+  for (int u = 0; u < 9; ++u) (void)d.update(source);
+  const auto v5 = state_of(source);
+  // Rewrite as version 4: drop each layer's f64 scale, multiply its A and G by it.
+  std::vector<std::uint8_t> v4(v5.begin(), v5.begin() + 4 + 4 + 4 * 13 + 8 + 8);
+  const std::uint32_t four = 4;
+  std::memcpy(v4.data(), &four, sizeof four);
+  std::size_t at = v4.size();
+  for (std::size_t i = 0; i < kNet.size(); ++i) {
+    ASSERT_LT(source.factors(static_cast<int>(i)).scale(), 1.0) << kNet[i].name;  // lazy decay in use
+    v4.insert(v4.end(), v5.begin() + static_cast<std::ptrdiff_t>(at), v5.begin() + static_cast<std::ptrdiff_t>(at + 8));
+    double scale = 0.0;
+    std::memcpy(&scale, v5.data() + at + 8, sizeof scale);
+    at += 16;
+    const auto in = static_cast<std::size_t>(kNet[i].in_with_bias), out = static_cast<std::size_t>(kNet[i].out);
+    for (std::size_t k = 0; k < in * in + out * out; ++k, at += 4) {
+      float v = 0.0F;
+      std::memcpy(&v, v5.data() + at, sizeof v);
+      v = static_cast<float>(v * scale);
+      v4.insert(v4.end(), reinterpret_cast<const std::uint8_t*>(&v), reinterpret_cast<const std::uint8_t*>(&v) + 4);
+    }
+    const std::size_t velocity = 4 * in * out;
+    v4.insert(v4.end(), v5.begin() + static_cast<std::ptrdiff_t>(at),
+              v5.begin() + static_cast<std::ptrdiff_t>(at + velocity));
+    at += velocity;
+  }
+  v4.insert(v4.end(), v5.begin() + static_cast<std::ptrdiff_t>(at), v5.end());
+  KfacOptimizer target(kNet, net_config(false));
+  ByteReader in(v4, "kfac state v4");
+  target.load_state(in);
+  in.expect_end();
+  for (std::size_t i = 0; i < kNet.size(); ++i) {
+    const auto& want = source.factors(static_cast<int>(i));
+    const auto& got = target.factors(static_cast<int>(i));
+    EXPECT_EQ(got.scale(), 1.0);
+    EXPECT_EQ(got.batches(), want.batches());
+    EXPECT_LE((got.a() - want.a()).cwiseAbs().maxCoeff(), 1e-6F * want.a().cwiseAbs().maxCoeff()) << kNet[i].name;
+    EXPECT_LE((got.g() - want.g()).cwiseAbs().maxCoeff(), 1e-6F * want.g().cwiseAbs().maxCoeff()) << kNet[i].name;
+  }
+  Driver d2 = d;
+  EXPECT_EQ(d.update(source).kind, UpdateReport::Kind::kKfac);
+  EXPECT_EQ(d2.update(target).kind, UpdateReport::Kind::kKfac);
+  for (std::size_t i = 0; i < kNet.size(); ++i) {
+    EXPECT_LE((d2.weights[i] - d.weights[i]).cwiseAbs().maxCoeff(), 1e-5F) << kNet[i].name;
+  }
 }
 
 }  // namespace

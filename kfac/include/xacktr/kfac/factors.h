@@ -11,6 +11,7 @@
 // identical updates. For fc layers T = 1 and both are the plain second moments.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 
@@ -30,6 +31,11 @@ class KroneckerFactors {
   // with the reason in *reason, and changes nothing if a batch covariance is not finite.
   // Only the lower triangles are updated (symmetric rank-k updates in place when the rows are
   // finite and small enough that no sum can overflow; otherwise through `scratch`, checked).
+  // Lazy decay: the stored matrices are the factors divided by scale() (the product of the w's
+  // since the last renormalisation), so a fold is scale *= w and one rank update by
+  // (1 - w) / scale, without a pass over the whole matrix for the "w * old"; when scale would fall
+  // below kMinScale (and at the first batch, w = 0) the stored matrices are multiplied by it once
+  // and it restarts at 1.
   // a_row_stride s >= 1 (conv layers): the batch A uses only rows o, o + s, o + 2s, ... with
   // o = batches() mod s, as 1/rows_used sum a a^T (an estimate of the full-row A; averaged over s
   // consecutive batches of the same data it equals the full one). G always uses every row.
@@ -39,21 +45,32 @@ class KroneckerFactors {
                   int a_row_stride = 1);
 
   // The factors as full symmetric matrices (mirrored from the stored lower triangles: a copy).
-  [[nodiscard]] Eigen::MatrixXf a() const { return a_.selfadjointView<Eigen::Lower>(); }
-  [[nodiscard]] Eigen::MatrixXf g() const { return g_.selfadjointView<Eigen::Lower>(); }
-  // The stored matrices: only their lower triangles are meaningful (no copy; see mirror_lower).
-  [[nodiscard]] const Eigen::MatrixXf& a_lower() const noexcept { return a_; }
-  [[nodiscard]] const Eigen::MatrixXf& g_lower() const noexcept { return g_; }
+  [[nodiscard]] Eigen::MatrixXf a() const;
+  [[nodiscard]] Eigen::MatrixXf g() const;
+  // a_out, g_out (resized as needed: same shapes again allocate nothing) = the factors' lower
+  // triangles; their strict upper parts are unspecified (see mirror_lower). One pass each.
+  void copy_lower(Eigen::MatrixXf& a_out, Eigen::MatrixXf& g_out) const;
   [[nodiscard]] std::int64_t batches() const noexcept { return batches_; }
+  // The lazy-decay scale of the stored matrices, in [kMinScale, 1] (see accumulate).
+  [[nodiscard]] double scale() const noexcept { return scale_; }
+  static constexpr double kMinScale = 1.0 / (1 << 20);
 
   void save(ByteWriter& out) const;
   // Reads into a temporary and commits only when complete (throws kBadInput on damage).
-  void load(ByteReader& in);
+  // `version`: the kfac state version; before 5 no scale is stored (it is 1).
+  void load(ByteReader& in, std::uint32_t version);
 
  private:
   // Symmetric; only the lower triangles are maintained (the strict upper parts are not read).
+  // The factors are scale_ * a_ and scale_ * g_.
   Eigen::MatrixXf a_;
   Eigen::MatrixXf g_;
+  double scale_ = 1.0;
+  // Upper bounds on max |stored value| of a_ and g_ (exact after a load or a checked fold,
+  // grown by each fast fold's bound): a fast fold happens only while they stay far below
+  // FLT_MAX, which lazy decay (stored = factor / scale) needs, as the stored values can exceed
+  // every batch's by up to 1 / kMinScale.
+  std::array<double, 2> stored_bound_ = {0.0, 0.0};
   std::int64_t batches_ = 0;
 };
 
