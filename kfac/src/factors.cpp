@@ -121,7 +121,22 @@ void KroneckerFactors::copy_lower(Eigen::MatrixXf& a_out, Eigen::MatrixXf& g_out
 bool KroneckerFactors::accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows,
                                   const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size, float decay,
                                   int plain_average_batches, Eigen::MatrixXf& scratch, std::string* reason,
-                                  int a_row_stride) {
+                                  int a_row_stride, Eigen::Index a_split) {
+  FoldPlan plan;
+  const FoldStart start = begin_fold(a_rows, g_rows, batch_size, decay, plain_average_batches, scratch, reason,
+                                     a_row_stride, a_split, &plan);
+  if (start == FoldStart::kInPlace) {
+    fold_part(plan, 0);
+    fold_part(plan, 1);
+  }
+  return start != FoldStart::kRejected;
+}
+
+KroneckerFactors::FoldStart KroneckerFactors::begin_fold(const Eigen::Ref<const RowMatrixXf>& a_rows,
+                                                         const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size,
+                                                         float decay, int plain_average_batches,
+                                                         Eigen::MatrixXf& scratch, std::string* reason,
+                                                         int a_row_stride, Eigen::Index a_split, FoldPlan* plan) {
   const float n_examples = static_cast<float>(batch_size);
   const float w = batches_ < plain_average_batches
                       ? static_cast<float>(static_cast<double>(batches_) / static_cast<double>(batches_ + 1))
@@ -154,10 +169,18 @@ bool KroneckerFactors::accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows,
     }
     scale_ = renormalise ? 1.0 : next_scale;
     stored_bound_ = {a_bound, g_bound};
-    fold_lower(g_, g_rows, fold * g_scale);
-    fold_lower(a_, picked, fold * a_scale);
+    const Eigen::Index n = a_.cols();
+    *plan = FoldPlan{.a_rows = picked.data(),
+                     .a_used = used,
+                     .a_stride = picked.outerStride(),
+                     .g_rows = g_rows.data(),
+                     .g_count = g_rows.rows(),
+                     .g_stride = g_rows.outerStride(),
+                     .a_coefficient = fold * a_scale,
+                     .g_coefficient = fold * g_scale,
+                     .split = a_split < 0 ? n : std::min(a_split, n)};
     ++batches_;
-    return true;
+    return FoldStart::kInPlace;
   }
   // Non-finite or huge rows: compute the batch covariances apart and check them first (G, then
   // A into scratch): both must be finite before either is committed.
@@ -165,12 +188,12 @@ bool KroneckerFactors::accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows,
   batch_covariance(g_rows, g_scale, g_batch);
   if (!g_batch.allFinite()) {
     *reason = "non-finite G-side (output gradient) statistics";
-    return false;
+    return FoldStart::kRejected;
   }
   batch_covariance(picked, a_scale, scratch);
   if (!scratch.allFinite()) {
     *reason = "non-finite A-side (input) statistics";
-    return false;
+    return FoldStart::kRejected;
   }
   // A convex combination of finite values (w * factor + (1 - w) * batch) stays finite. The scale
   // is folded in (restarts at 1).
@@ -180,7 +203,27 @@ bool KroneckerFactors::accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows,
   scale_ = 1.0;
   stored_bound_ = {max_abs_lower(a_), max_abs_lower(g_)};
   ++batches_;
-  return true;
+  return FoldStart::kFolded;
+}
+
+void KroneckerFactors::fold_part(const FoldPlan& plan, int part) {
+  using Rows = Eigen::Map<const RowMatrixXf, 0, Eigen::OuterStride<>>;
+  const Eigen::Index n = a_.cols(), c = plan.split;
+  const Rows a(plan.a_rows, plan.a_used, n, Eigen::OuterStride<>(plan.a_stride));
+  const auto coefficient = static_cast<float>(plan.a_coefficient);
+  if (part == 0) {
+    fold_lower(g_, Rows(plan.g_rows, plan.g_count, g_.cols(), Eigen::OuterStride<>(plan.g_stride)),
+               plan.g_coefficient);
+    if (c == 0) return;
+    // Columns [0, c) of the lower triangle: its top c x c triangle and the block below it.
+    a_.topLeftCorner(c, c).selfadjointView<Eigen::Lower>().rankUpdate(a.leftCols(c).transpose(), coefficient);
+    if (c < n) a_.bottomLeftCorner(n - c, c).noalias() += coefficient * (a.rightCols(n - c).transpose() * a.leftCols(c));
+    return;
+  }
+  if (c < n) {
+    a_.bottomRightCorner(n - c, n - c).selfadjointView<Eigen::Lower>().rankUpdate(a.rightCols(n - c).transpose(),
+                                                                                 coefficient);
+  }
 }
 
 void put_matrix(ByteWriter& out, const Eigen::MatrixXf& m) {

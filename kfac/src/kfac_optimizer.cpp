@@ -83,8 +83,11 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
   }
   // Two statistics groups of about equal cost (per example: used A rows x in^2 + rows x out^2,
   // each times 1 + 128 / width: a rank update of a narrow factor does less per multiply-add,
-  // e.g. conv1's 257-wide A costs 1.7x the fc's 3137-wide one per term, `kfac_bench --layers`),
-  // largest layer first into the lighter group. Depends on the shapes and config only.
+  // e.g. conv1's 257-wide A costs 1.7x the fc's 3137-wide one per term, `kfac_bench --layers`):
+  // the costliest layer's A update is cut at a column into two parts, one per group (see
+  // KroneckerFactors::begin_fold), the other layers go largest first into the lighter group, and
+  // the cut then evens the two out (part 1, columns [c, n), costs ((n - c) / n)^2 of the A
+  // update). Depends on the shapes and config only.
   std::vector<double> cost(layers_.size());
   auto syrk_cost = [](double rows, double width) { return rows * width * width * (1.0 + 128.0 / width); };
   for (std::size_t i = 0; i < layers_.size(); ++i) {
@@ -92,7 +95,25 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
     const double stride = statistics_location_stride(s, config_);
     cost[i] = syrk_cost(s.spatial_locations / stride, s.in_with_bias) + syrk_cost(s.spatial_locations, s.out);
   }
-  stats_group_ = two_groups(cost);
+  stats_split_.resize(layers_.size());
+  for (std::size_t i = 0; i < layers_.size(); ++i) stats_split_[i] = layers_[i].in_with_bias;
+  const auto costliest = static_cast<std::size_t>(std::max_element(cost.begin(), cost.end()) - cost.begin());
+  {
+    const LayerShape& s = layers_[costliest];
+    const double a_cost = syrk_cost(s.spatial_locations / statistics_location_stride(s, config_), s.in_with_bias);
+    std::vector<double> others = cost;
+    others[costliest] = -1.0;
+    stats_group_ = two_groups(others);
+    double load[2] = {0.0, 0.0};
+    for (std::size_t i = 0; i < layers_.size(); ++i) {
+      if (stats_group_[i] >= 0) load[stats_group_[i]] += cost[i];
+    }
+    // Part 0 also folds the layer's G: load0 + G + A (1 - f) = load1 + A f.
+    const double f = std::clamp((load[0] + (cost[costliest] - a_cost) + a_cost - load[1]) / (2.0 * a_cost), 0.0, 1.0);
+    const double n = s.in_with_bias;
+    stats_split_[costliest] = std::clamp<Eigen::Index>(std::llround(n * (1.0 - std::sqrt(f))), 0, s.in_with_bias);
+    stats_split_layer_ = static_cast<int>(costliest);
+  }
   // Apply groups of the exact-damping layers (cost out * in * (out + in) per layer), the same
   // greedy split; factored layers (-1) split themselves.
   std::vector<double> apply_cost(layers_.size(), -1.0);
@@ -147,7 +168,7 @@ bool KfacOptimizer::fold_statistics(std::size_t i, const Eigen::Ref<const RowMat
                                     Eigen::MatrixXf& scratch, std::string* reason) {
   const int stride = statistics_location_stride(layers_[i], config_);
   return factors_[i].accumulate(a_rows, g_rows, batch_size, config_.stats_decay, std::max(1, config_.cold_iterations),
-                                scratch, reason, stride);
+                                scratch, reason, stride, stats_split_[i]);
 }
 
 bool KfacOptimizer::accumulate_statistics(int layer, const Eigen::Ref<const RowMatrixXf>& a_rows,
@@ -171,7 +192,15 @@ int KfacOptimizer::accumulate_all_statistics(std::span<const ConstMatrixView> a_
   for (std::size_t i = 0; i < layers_.size(); ++i) check_statistics(i, a_rows[i], g_rows[i], batch_size);
   std::vector<std::string> reasons(layers_.size());
   std::vector<std::uint8_t> ok(layers_.size(), 0);
-  // Each layer's factors are touched by exactly one of the two groups; each group has its scratch.
+  // The split layer's checks and bookkeeping first, on this thread; then each group folds its
+  // layers and its part of the split layer (disjoint memory). Each group has its scratch.
+  const auto split = static_cast<std::size_t>(stats_split_layer_);
+  KroneckerFactors::FoldPlan plan;
+  const KroneckerFactors::FoldStart start = factors_[split].begin_fold(
+      a_rows[split], g_rows[split], batch_size, config_.stats_decay, std::max(1, config_.cold_iterations),
+      stats_scratch_[0], &reasons[split], statistics_location_stride(layers_[split], config_), stats_split_[split],
+      &plan);
+  ok[split] = start != KroneckerFactors::FoldStart::kRejected ? 1 : 0;
   auto group = [&](int which) {
     for (std::size_t i = 0; i < layers_.size(); ++i) {
       if (stats_group_[i] != which) continue;
@@ -180,6 +209,7 @@ int KfacOptimizer::accumulate_all_statistics(std::span<const ConstMatrixView> a_
                   ? 1
                   : 0;
     }
+    if (start == KroneckerFactors::FoldStart::kInPlace) factors_[split].fold_part(plan, which);
   };
   detail::run_two_way(
       config_.compute_threads >= 2, [&] { group(0); }, [&] { group(1); });

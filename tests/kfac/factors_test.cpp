@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <limits>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include "kfac_test_util.h"
@@ -234,6 +236,40 @@ TEST(KfacFactors, LazyDecayRenormalisesAndKeepsTheRunningAverage) {
   EXPECT_TRUE(((got_g - expected_g.array()).abs() <= 1e-4 * expected_g.array().abs() + 1e-7).all())
       << got_g << "\n" << expected_g;
   EXPECT_EQ(opt.factors(0).batches(), 3000);
+}
+
+// The in-place fold cut at any column: the same running average as the uncut one (to float
+// rounding), the two parts concurrently on two threads bit-identical to accumulate() with that
+// cut (runs under ThreadSanitizer), and a strided conv A and the checked path work cut as well.
+TEST(KfacFactors, FoldCutInTwoPartsIsTheSameAverage) {
+  Rng rng(31);
+  const LayerShape shape{LayerKind::kConv, 23, 4, 3, "conv"};
+  for (const Eigen::Index cut : {Eigen::Index{0}, Eigen::Index{1}, Eigen::Index{9}, Eigen::Index{22},
+                                 Eigen::Index{23}}) {
+    KroneckerFactors whole(shape), serial(shape), threaded(shape);
+    Eigen::MatrixXf scratch;
+    std::string reason;
+    for (int b = 0; b < 6; ++b) {
+      RowMatrixXf a = random_inputs(rng, 5 * 3, 23);
+      const RowMatrixXf g = random_rows(rng, 5 * 3, 4);
+      if (b == 4) a(2, 2) = 1e19F;  // huge: the checked path
+      ASSERT_TRUE(whole.accumulate(a, g, 5, 0.9F, 2, scratch, &reason, 2));
+      ASSERT_TRUE(serial.accumulate(a, g, 5, 0.9F, 2, scratch, &reason, 2, cut));
+      KroneckerFactors::FoldPlan plan;
+      const auto start = threaded.begin_fold(a, g, 5, 0.9F, 2, scratch, &reason, 2, cut, &plan);
+      ASSERT_EQ(start, b == 4 ? KroneckerFactors::FoldStart::kFolded : KroneckerFactors::FoldStart::kInPlace);
+      if (start == KroneckerFactors::FoldStart::kInPlace) {
+        std::thread second([&] { threaded.fold_part(plan, 1); });
+        threaded.fold_part(plan, 0);
+        second.join();
+      }
+      ASSERT_EQ(threaded.a(), serial.a()) << "cut " << cut << " batch " << b;
+      ASSERT_EQ(threaded.g(), serial.g());
+      const Eigen::ArrayXXf want = whole.a().array(), got = serial.a().array();
+      EXPECT_TRUE(((got - want).abs() <= 1e-5F * (want.abs() + 1.0F)).all()) << "cut " << cut << " batch " << b;
+      EXPECT_EQ(serial.g(), whole.g());
+    }
+  }
 }
 
 // Conv A from every stride-th patch row: one batch gives 1/rows_used sum over rows o, o+s, ...

@@ -40,9 +40,32 @@ class KroneckerFactors {
   // o = batches() mod s, as 1/rows_used sum a a^T (an estimate of the full-row A; averaged over s
   // consecutive batches of the same data it equals the full one). G always uses every row.
   // `scratch` is caller-owned workspace (resized as needed). Shapes must have been validated.
+  // `a_split` (clamped to [0, in_with_bias]): the column where the in-place A update is cut in
+  // two (see begin_fold); the result depends on it, bit for bit, but not on how the parts run.
   bool accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows, const Eigen::Ref<const RowMatrixXf>& g_rows,
                   int batch_size, float decay, int plain_average_batches, Eigen::MatrixXf& scratch, std::string* reason,
-                  int a_row_stride = 1);
+                  int a_row_stride = 1, Eigen::Index a_split = -1);
+
+  // accumulate() in pieces, so that two threads can share one large factor: begin_fold() takes
+  // the same arguments and does all but the in-place rank updates. kInPlace: those remain, and
+  // fold_part(*plan, 0) and fold_part(*plan, 1) must each run once, in either order or
+  // concurrently (they write disjoint parts: part 0 all of G and A's columns [0, split), part 1
+  // A's columns [split, n)); the rows must stay valid until then. kFolded: the checked path
+  // already folded the batch. kRejected: nothing changed, *reason says why.
+  enum class FoldStart { kInPlace, kFolded, kRejected };
+  struct FoldPlan {
+    const float* a_rows = nullptr;  // the used A rows: a_used x n, row r at a_rows + r * a_stride
+    Eigen::Index a_used = 0, a_stride = 0;
+    const float* g_rows = nullptr;  // all G rows: g_count x out, row r at g_rows + r * g_stride
+    Eigen::Index g_count = 0, g_stride = 0;
+    double a_coefficient = 0.0, g_coefficient = 0.0;
+    Eigen::Index split = 0;
+  };
+  [[nodiscard]] FoldStart begin_fold(const Eigen::Ref<const RowMatrixXf>& a_rows,
+                                     const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size, float decay,
+                                     int plain_average_batches, Eigen::MatrixXf& scratch, std::string* reason,
+                                     int a_row_stride, Eigen::Index a_split, FoldPlan* plan);
+  void fold_part(const FoldPlan& plan, int part);
 
   // The factors as full symmetric matrices (mirrored from the stored lower triangles: a copy).
   [[nodiscard]] Eigen::MatrixXf a() const;

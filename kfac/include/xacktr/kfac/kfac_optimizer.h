@@ -150,7 +150,9 @@ class KfacOptimizer {
   mutable std::unique_ptr<RefreshJob> spare_job_;
   std::unique_ptr<RefreshWorker> worker_;
   // Scratch (no state): reused buffers for statistics and preconditioning.
-  std::vector<int> stats_group_;                // statistics group (0 or 1) of each layer
+  std::vector<int> stats_group_;                // statistics group (0 or 1) of each layer, -1: the split layer
+  int stats_split_layer_ = -1;                  // the costliest layer: its A update is cut in two parts
+  std::vector<Eigen::Index> stats_split_;       // per layer: the A split column (in_with_bias: none)
   std::vector<int> apply_group_;                // step: apply group (0 or 1) of exact-damping layers, -1 factored
   std::vector<Eigen::MatrixXf> apply_scratch_;  // per layer: scratch of the grouped applies
   Eigen::MatrixXf stats_scratch_[2];            // one per statistics group
