@@ -19,6 +19,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include "kfac_bench_timing.h"
 #include "xacktr/core/binary_io.h"
 #include "xacktr/core/file_io.h"
 #include "xacktr/core/rng.h"
@@ -26,14 +27,9 @@
 #include "xacktr/kfac/preconditioner.h"
 
 using namespace xacktr::kfac;
+using kfac_bench::thread_seconds;
 
 namespace {
-
-double thread_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 Eigen::MatrixXf gaussian(xacktr::Rng& rng, Eigen::Index rows, Eigen::Index cols) {
   Eigen::MatrixXf m(rows, cols);
