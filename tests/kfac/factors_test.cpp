@@ -177,12 +177,17 @@ TEST(KfacFactors, KroneckerProductIsTheExactFisherOfAConvLayerUnderKfcAssumption
   EXPECT_LT((kfac - exact).cwiseAbs().maxCoeff(), 1e-5 * exact.cwiseAbs().maxCoeff());
 }
 
+// A 3-input, 2-output fc layer's optimizer that averages plainly over `cold` batches, then decays.
+KfacOptimizer averaging_fc(int cold, float decay) {
+  KfacConfig config = test_config();
+  config.cold_iterations = cold;
+  config.stats_decay = decay;
+  return KfacOptimizer({{LayerKind::kFullyConnected, 3, 2, 1, "fc"}}, config);
+}
+
 TEST(KfacFactors, PlainAverageDuringColdIterationsThenExponentialDecay) {
   Rng rng(5);
-  KfacConfig config = test_config();
-  config.cold_iterations = 3;
-  config.stats_decay = 0.9F;
-  KfacOptimizer opt({{LayerKind::kFullyConnected, 3, 2, 1, "fc"}}, config);
+  KfacOptimizer opt = averaging_fc(3, 0.9F);
   std::vector<Eigen::MatrixXd> batch_a;
   for (int b = 0; b < 5; ++b) {
     const RowMatrixXf a = random_inputs(rng, 4, 3);
@@ -202,10 +207,7 @@ TEST(KfacFactors, PlainAverageDuringColdIterationsThenExponentialDecay) {
 // average throughout, also across a batch that takes the checked (non-fast) path.
 TEST(KfacFactors, LazyDecayRenormalisesAndKeepsTheRunningAverage) {
   Rng rng(23);
-  KfacConfig config = test_config();
-  config.cold_iterations = 2;
-  config.stats_decay = 0.99F;
-  KfacOptimizer opt({{LayerKind::kFullyConnected, 3, 2, 1, "fc"}}, config);
+  KfacOptimizer opt = averaging_fc(2, 0.99F);
   Eigen::MatrixXd expected_a = Eigen::MatrixXd::Zero(3, 3), expected_g = Eigen::MatrixXd::Zero(2, 2);
   int renormalisations = 0;
   double previous_scale = 1.0;
