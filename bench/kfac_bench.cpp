@@ -43,13 +43,12 @@
 using xacktr::Rng;
 using namespace xacktr::kfac;
 
-int run_accuracy(const std::string& checkpoint, const std::string& previous, float damping,
-                 bool spectrum);                                                           // kfac_bench_accuracy.cpp
-int run_layers(int batch, int repeats, int interval, bool eigen_fc, const KfacConfig& base);  // kfac_bench_layers.cpp
+// kfac_bench_accuracy.cpp and kfac_bench_layers.cpp.
+int run_accuracy(const std::string& checkpoint, const std::string& previous, float damping, bool spectrum);
+int run_layers(int batch, int repeats, int interval, bool eigen_fc, const KfacConfig& base);
 using kfac_bench::median;
 using kfac_bench::process_cpu_seconds;
 using kfac_bench::wall_seconds;
-
 
 namespace {
 
@@ -89,7 +88,7 @@ struct Side {
   std::vector<UpdateSeconds> updates;
   std::vector<double> block_wall, block_cpu;
   double finish_wall = 0.0;  // seconds in the blocks' `finish` (K-FAC: the refresh still running)
-  int kfac_steps = 0;  // K-FAC side: timed updates that were K-FAC steps (not cold / skipped)
+  int kfac_steps = 0;        // K-FAC side: timed updates that were K-FAC steps (not cold / skipped)
 };
 
 // Plain momentum-SGD learner update on the same network: forward, A2C loss + backward,

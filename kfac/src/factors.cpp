@@ -212,17 +212,18 @@ void KroneckerFactors::fold_part(const FoldPlan& plan, int part) {
   const Rows a(plan.a_rows, plan.a_used, n, Eigen::OuterStride<>(plan.a_stride));
   const auto coefficient = static_cast<float>(plan.a_coefficient);
   if (part == 0) {
-    fold_lower(g_, Rows(plan.g_rows, plan.g_count, g_.cols(), Eigen::OuterStride<>(plan.g_stride)),
-               plan.g_coefficient);
+    fold_lower(g_, Rows(plan.g_rows, plan.g_count, g_.cols(), Eigen::OuterStride<>(plan.g_stride)), plan.g_coefficient);
     if (c == 0) return;
     // Columns [0, c) of the lower triangle: its top c x c triangle and the block below it.
     a_.topLeftCorner(c, c).selfadjointView<Eigen::Lower>().rankUpdate(a.leftCols(c).transpose(), coefficient);
-    if (c < n) a_.bottomLeftCorner(n - c, c).noalias() += coefficient * (a.rightCols(n - c).transpose() * a.leftCols(c));
+    if (c < n)
+      a_.bottomLeftCorner(n - c, c).noalias() += coefficient * (a.rightCols(n - c).transpose() * a.leftCols(c));
     return;
   }
   if (c < n) {
-    a_.bottomRightCorner(n - c, n - c).selfadjointView<Eigen::Lower>().rankUpdate(a.rightCols(n - c).transpose(),
-                                                                                 coefficient);
+    a_.bottomRightCorner(n - c, n - c)
+        .selfadjointView<Eigen::Lower>()
+        .rankUpdate(a.rightCols(n - c).transpose(), coefficient);
   }
 }
 

@@ -196,10 +196,10 @@ int KfacOptimizer::accumulate_all_statistics(std::span<const ConstMatrixView> a_
   // layers and its part of the split layer (disjoint memory). Each group has its scratch.
   const auto split = static_cast<std::size_t>(stats_split_layer_);
   KroneckerFactors::FoldPlan plan;
-  const KroneckerFactors::FoldStart start = factors_[split].begin_fold(
-      a_rows[split], g_rows[split], batch_size, config_.stats_decay, std::max(1, config_.cold_iterations),
-      stats_scratch_[0], &reasons[split], statistics_location_stride(layers_[split], config_), stats_split_[split],
-      &plan);
+  const KroneckerFactors::FoldStart start =
+      factors_[split].begin_fold(a_rows[split], g_rows[split], batch_size, config_.stats_decay,
+                                 std::max(1, config_.cold_iterations), stats_scratch_[0], &reasons[split],
+                                 statistics_location_stride(layers_[split], config_), stats_split_[split], &plan);
   ok[split] = start != KroneckerFactors::FoldStart::kRejected ? 1 : 0;
   auto group = [&](int which) {
     for (std::size_t i = 0; i < layers_.size(); ++i) {

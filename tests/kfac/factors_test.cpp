@@ -233,10 +233,10 @@ TEST(KfacFactors, LazyDecayRenormalisesAndKeepsTheRunningAverage) {
   // Entry by entry (the huge row's entries dwarf the others).
   const Eigen::ArrayXXd got_a = opt.factors(0).a().cast<double>().array();
   const Eigen::ArrayXXd got_g = opt.factors(0).g().cast<double>().array();
-  EXPECT_TRUE(((got_a - expected_a.array()).abs() <= 1e-4 * expected_a.array().abs() + 1e-7).all())
-      << got_a << "\n" << expected_a;
-  EXPECT_TRUE(((got_g - expected_g.array()).abs() <= 1e-4 * expected_g.array().abs() + 1e-7).all())
-      << got_g << "\n" << expected_g;
+  EXPECT_TRUE(((got_a - expected_a.array()).abs() <= 1e-4 * expected_a.array().abs() + 1e-7).all()) << got_a << "\n"
+                                                                                                    << expected_a;
+  EXPECT_TRUE(((got_g - expected_g.array()).abs() <= 1e-4 * expected_g.array().abs() + 1e-7).all()) << got_g << "\n"
+                                                                                                    << expected_g;
   EXPECT_EQ(opt.factors(0).batches(), 3000);
 }
 
@@ -246,8 +246,8 @@ TEST(KfacFactors, LazyDecayRenormalisesAndKeepsTheRunningAverage) {
 TEST(KfacFactors, FoldCutInTwoPartsIsTheSameAverage) {
   Rng rng(31);
   const LayerShape shape{LayerKind::kConv, 23, 4, 3, "conv"};
-  for (const Eigen::Index cut : {Eigen::Index{0}, Eigen::Index{1}, Eigen::Index{9}, Eigen::Index{22},
-                                 Eigen::Index{23}}) {
+  for (const Eigen::Index cut :
+       {Eigen::Index{0}, Eigen::Index{1}, Eigen::Index{9}, Eigen::Index{22}, Eigen::Index{23}}) {
     KroneckerFactors whole(shape), serial(shape), threaded(shape);
     Eigen::MatrixXf scratch;
     std::string reason;
