@@ -15,9 +15,7 @@
 
 using xacktr::Rng;
 using namespace xacktr::kfac;
-using kfac_bench::median;
 using kfac_bench::median_seconds;
-using kfac_bench::thread_seconds;
 
 namespace {
 
@@ -160,6 +158,7 @@ int run_layers(int batch, int repeats, int interval, bool eigen_fc, const KfacCo
   });
 
   std::vector<RowMatrixXf> velocity;
+  velocity.reserve(layers.size());
   for (const auto& s : layers) velocity.push_back(RowMatrixXf::Zero(s.out, s.in_with_bias));
   const double sgd = median_seconds(std::max(repeats, 5), [&] {
     for (std::size_t i = 0; i < layers.size(); ++i) {

@@ -88,19 +88,18 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
   // KroneckerFactors::begin_fold), the other layers go largest first into the lighter group, and
   // the cut then evens the two out (part 1, columns [c, n), costs ((n - c) / n)^2 of the A
   // update). Depends on the shapes and config only.
-  std::vector<double> cost(layers_.size());
+  std::vector<double> cost(layers_.size()), a_cost(layers_.size());
   auto syrk_cost = [](double rows, double width) { return rows * width * width * (1.0 + 128.0 / width); };
   for (std::size_t i = 0; i < layers_.size(); ++i) {
     const LayerShape& s = layers_[i];
     const double stride = statistics_location_stride(s, config_);
-    cost[i] = syrk_cost(s.spatial_locations / stride, s.in_with_bias) + syrk_cost(s.spatial_locations, s.out);
+    a_cost[i] = syrk_cost(s.spatial_locations / stride, s.in_with_bias);
+    cost[i] = a_cost[i] + syrk_cost(s.spatial_locations, s.out);
   }
   stats_split_.resize(layers_.size());
   for (std::size_t i = 0; i < layers_.size(); ++i) stats_split_[i] = layers_[i].in_with_bias;
   const auto costliest = static_cast<std::size_t>(std::max_element(cost.begin(), cost.end()) - cost.begin());
   {
-    const LayerShape& s = layers_[costliest];
-    const double a_cost = syrk_cost(s.spatial_locations / statistics_location_stride(s, config_), s.in_with_bias);
     std::vector<double> others = cost;
     others[costliest] = -1.0;
     stats_group_ = two_groups(others);
@@ -108,10 +107,12 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
     for (std::size_t i = 0; i < layers_.size(); ++i) {
       if (stats_group_[i] >= 0) load[stats_group_[i]] += cost[i];
     }
-    // Part 0 also folds the layer's G: load0 + G + A (1 - f) = load1 + A f.
-    const double f = std::clamp((load[0] + (cost[costliest] - a_cost) + a_cost - load[1]) / (2.0 * a_cost), 0.0, 1.0);
-    const double n = s.in_with_bias;
-    stats_split_[costliest] = std::clamp<Eigen::Index>(std::llround(n * (1.0 - std::sqrt(f))), 0, s.in_with_bias);
+    // Part 0 (G and A's columns [0, c)) costs cost - a f, part 1 a f: load0 + cost - a f = load1 + a f.
+    const double a = a_cost[costliest];
+    const double f = std::clamp((load[0] + cost[costliest] - load[1]) / (2.0 * a), 0.0, 1.0);
+    const Eigen::Index n = layers_[costliest].in_with_bias;
+    stats_split_[costliest] =
+        std::clamp<Eigen::Index>(std::llround(static_cast<double>(n) * (1.0 - std::sqrt(f))), 0, n);
     stats_split_layer_ = static_cast<int>(costliest);
   }
   // Apply groups of the exact-damping layers (cost out * in * (out + in) per layer), the same
