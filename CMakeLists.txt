@@ -27,6 +27,21 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # (otherwise the linker keeps one instantiation, and a thread of kfac, built without OpenMP, ran
 # OpenMP-parallel GEMMs on its own team).
 add_compile_definitions(EIGEN_DONT_PARALLELIZE)
+# Optional, for the K-FAC refreshes' eigendecompositions (docs/kfac.md, "Eigendecompositions"):
+# LAPACK's ssyevd from Debian's serial OpenBLAS (libopenblas-serial-dev), found by its CMake
+# package in its own directory only. The generic liblapack / libopenblas names follow the Debian
+# alternatives, which may select netlib's reference LAPACK (3x slower than Eigen's solver here) or
+# a threaded OpenBLAS. Without it the refreshes use Eigen's SelfAdjointEigenSolver.
+option(XACKTR_USE_OPENBLAS "K-FAC eigendecompositions through the serial OpenBLAS's LAPACK when it is installed" ON)
+if(XACKTR_USE_OPENBLAS)
+  find_package(OpenBLAS CONFIG QUIET PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial/cmake/openblas
+               NO_DEFAULT_PATH)
+endif()
+if(OpenBLAS_FOUND)
+  message(STATUS "xacktr: K-FAC eigendecompositions: LAPACK ssyevd from ${OpenBLAS_LIBRARIES}")
+else()
+  message(STATUS "xacktr: K-FAC eigendecompositions: Eigen (libopenblas-serial-dev not found)")
+endif()
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs highgui videoio)
 
 if(XACKTR_BUILD_TESTS)

@@ -4,6 +4,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libopencv-dev
+  libopenblas-serial-dev
   cyclonedds-dev cyclonedds-tools
   cc65
   libgtest-dev libgmock-dev libbenchmark-dev

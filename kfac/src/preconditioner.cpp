@@ -10,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
+#include "symmetric_eigen.h"
 #include "two_way.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/rng.h"
@@ -19,11 +20,9 @@ namespace xacktr::kfac {
 namespace {
 
 bool eigen_decompose(const Eigen::MatrixXf& m, Eigen::MatrixXf& q, Eigen::VectorXf& e) {
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> solver(m, Eigen::ComputeEigenvectors);
-  if (solver.info() != Eigen::Success) return false;
-  q = solver.eigenvectors();
-  e = solver.eigenvalues().cwiseMax(0.0F);  // clipped at zero before damping
-  return q.allFinite() && e.allFinite();
+  if (!detail::symmetric_eigen(m, q, e)) return false;
+  e = e.cwiseMax(0.0F);  // clipped at zero before damping
+  return true;
 }
 
 bool damped_cholesky(const Eigen::MatrixXf& m, float shift, Eigen::MatrixXf& l) {
@@ -57,16 +56,16 @@ void truncate_g_inverse(const Eigen::MatrixXf& g_inv, float tolerance, Eigen::Ma
   c = 0.0F;
   const Eigen::Index n = g_inv.rows();
   if (!(tolerance > 0.0F) || n < 3) return;
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> solver(g_inv, Eigen::ComputeEigenvectors);
-  if (solver.info() != Eigen::Success) return;
-  const Eigen::VectorXf& l = solver.eigenvalues();
+  Eigen::MatrixXf vectors;
+  Eigen::VectorXf l;
+  if (!detail::symmetric_eigen(g_inv, vectors, l)) return;
   const float l_max = l(n - 1);
   if (!l.allFinite() || !(l(0) > 0.0F)) return;
   Eigen::Index k = 0;
   while (k < n && (l_max - l(k)) > tolerance * (l_max + l(k))) ++k;
   if (3 * k > n) return;
   const float shared = 2.0F * l(k) * l_max / (l(k) + l_max);
-  Eigen::MatrixXf kept = solver.eigenvectors().leftCols(k);
+  Eigen::MatrixXf kept = vectors.leftCols(k);
   Eigen::VectorXf weights = l.head(k).array() - shared;
   if (!kept.allFinite() || !weights.allFinite() || !std::isfinite(shared)) return;
   v.swap(kept);
@@ -219,6 +218,10 @@ bool low_rank_damped_inverse(const Eigen::MatrixXf& a, float shift, const LowRan
   w = vt.transpose().cast<float>();
   d_inv = d.cwiseInverse().cast<float>();
   return w.allFinite() && d_inv.allFinite();
+}
+
+const char* eigendecomposition_backend() noexcept {
+  return detail::symmetric_eigen_uses_lapack() ? "LAPACK ssyevd (serial OpenBLAS)" : "Eigen SelfAdjointEigenSolver";
 }
 
 float trace_norm_ratio(const Eigen::MatrixXf& a, const Eigen::MatrixXf& g) {

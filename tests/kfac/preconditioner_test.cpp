@@ -4,7 +4,11 @@
 
 #include <climits>
 #include <cmath>
+#include <string>
+#include <thread>
 #include <vector>
+
+#include <Eigen/Eigenvalues>
 
 #include "kfac_test_util.h"
 #include "xacktr/kfac/kfac_optimizer.h"
@@ -185,6 +189,43 @@ TEST(KfacPreconditioners, LayersWithEqualAFactorsShareTheirEigenbasisWithIdentic
     EXPECT_TRUE(p_set == p_alone) << i;
   }
   EXPECT_FALSE(set.layers[2].q_a == set.layers[0].q_a);
+}
+
+// The build's eigendecomposition (LAPACK ssyevd when the serial OpenBLAS was found, else Eigen's
+// solver) on a 300-wide covariance with a wide spectrum and a zero block: eigenvalues as Eigen's
+// solver in double gives them, orthonormal eigenvectors, A = Q diag(e) Q^T, also run from two
+// threads at once (the LAPACK calls are serialised; runs under ThreadSanitizer).
+TEST(KfacPreconditioners, EigendecompositionMatchesADoubleReference) {
+  SCOPED_TRACE(eigendecomposition_backend());
+  Rng rng(77);
+  const Eigen::Index n = 300;
+  RowMatrixXf x = random_rows(rng, 200, n);  // rank 200 of 300: 100 zero eigenvalues
+  for (Eigen::Index j = 0; j < n; ++j) x.col(j) *= std::pow(10.0F, -3.0F * static_cast<float>(j) / n);
+  Eigen::MatrixXf a;
+  batch_covariance(x, 1.0F / 200.0F, a);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> reference(a.cast<double>());
+  const Eigen::VectorXd want = reference.eigenvalues().cwiseMax(0.0);
+  const Eigen::MatrixXf g = Eigen::MatrixXf::Identity(3, 3);
+  auto check = [&](const LayerPreconditioner& p) {
+    ASSERT_EQ(p.e_a.size(), n);
+    const double top = want(n - 1);
+    EXPECT_LT((p.e_a.cast<double>() - want).cwiseAbs().maxCoeff(), 1e-5 * top);
+    const Eigen::MatrixXd q = p.q_a.cast<double>();
+    EXPECT_LT((q.transpose() * q - Eigen::MatrixXd::Identity(n, n)).cwiseAbs().maxCoeff(), 1e-4);
+    const Eigen::MatrixXd rebuilt = q * p.e_a.cast<double>().asDiagonal() * q.transpose();
+    EXPECT_LT((rebuilt - a.cast<double>()).cwiseAbs().maxCoeff(), 5e-5 * top);
+  };
+  LayerPreconditioner first, second;
+  std::string failure_first, failure_second;
+  bool ok_second = false;
+  std::thread other(
+      [&] { ok_second = second.compute(InverseMethod::kEigenExactDamping, a, g, 0.01F, &failure_second); });
+  ASSERT_TRUE(first.compute(InverseMethod::kEigenExactDamping, a, g, 0.01F, &failure_first)) << failure_first;
+  other.join();
+  ASSERT_TRUE(ok_second) << failure_second;
+  check(first);
+  check(second);
+  EXPECT_TRUE(first.q_a == second.q_a);  // deterministic
 }
 
 TEST(KfacUpdate, KlClipScaleMatchesTheFormulaWhenClipping) { check_update_rule(1e-6F, true); }

@@ -60,6 +60,10 @@ struct LayerPreconditioner {
   void load(ByteReader& in, int dim_a, int dim_g, float g_tolerance);
 };
 
+// The solver of the refreshes' symmetric eigendecompositions in this build: "LAPACK ssyevd
+// (serial OpenBLAS)" or "Eigen SelfAdjointEigenSolver" (docs/kfac.md, "Eigendecompositions").
+[[nodiscard]] const char* eigendecomposition_backend() noexcept;
+
 // pi = sqrt((tr A / dim A) / (tr G / dim G)), 1 when either trace is not positive and finite.
 [[nodiscard]] float trace_norm_ratio(const Eigen::MatrixXf& a, const Eigen::MatrixXf& g);
 
