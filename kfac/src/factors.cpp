@@ -109,22 +109,15 @@ void KroneckerFactors::copy_lower(Eigen::MatrixXf& a_out, Eigen::MatrixXf& g_out
   const auto s = static_cast<float>(scale_);
   a_out.resize(a_.rows(), a_.cols());
   g_out.resize(g_.rows(), g_.cols());
-  if (scale_ == 1.0) {
-    a_out = a_;
-    g_out = g_;
-  } else {
-    a_out.noalias() = s * a_;
-    g_out.noalias() = s * g_;
-  }
+  a_out.noalias() = s * a_;  // exact copies at scale 1
+  g_out.noalias() = s * g_;
 }
 
 bool KroneckerFactors::accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows,
-                                  const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size, float decay,
-                                  int plain_average_batches, Eigen::MatrixXf& scratch, std::string* reason,
-                                  int a_row_stride, Eigen::Index a_split) {
+                                  const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size,
+                                  const FoldSettings& settings, Eigen::MatrixXf& scratch, std::string* reason) {
   FoldPlan plan;
-  const FoldStart start = begin_fold(a_rows, g_rows, batch_size, decay, plain_average_batches, scratch, reason,
-                                     a_row_stride, a_split, &plan);
+  const FoldStart start = begin_fold(a_rows, g_rows, batch_size, settings, scratch, reason, &plan);
   if (start == FoldStart::kInPlace) {
     fold_part(plan, 0);
     fold_part(plan, 1);
@@ -134,14 +127,13 @@ bool KroneckerFactors::accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows,
 
 KroneckerFactors::FoldStart KroneckerFactors::begin_fold(const Eigen::Ref<const RowMatrixXf>& a_rows,
                                                          const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size,
-                                                         float decay, int plain_average_batches,
-                                                         Eigen::MatrixXf& scratch, std::string* reason,
-                                                         int a_row_stride, Eigen::Index a_split, FoldPlan* plan) {
+                                                         const FoldSettings& settings, Eigen::MatrixXf& scratch,
+                                                         std::string* reason, FoldPlan* plan) {
   const float n_examples = static_cast<float>(batch_size);
-  const float w = batches_ < plain_average_batches
+  const float w = batches_ < settings.plain_average_batches
                       ? static_cast<float>(static_cast<double>(batches_) / static_cast<double>(batches_ + 1))
-                      : decay;
-  const Eigen::Index stride = std::max(1, a_row_stride);
+                      : settings.decay;
+  const Eigen::Index stride = std::max(1, settings.a_row_stride);
   const Eigen::Index offset = std::min<Eigen::Index>(static_cast<Eigen::Index>(batches_ % stride), a_rows.rows() - 1);
   const Eigen::Index used = (a_rows.rows() - offset + stride - 1) / stride;
   // Every stride-th row, without a copy: a row-major map with a multiplied outer stride.
@@ -178,7 +170,7 @@ KroneckerFactors::FoldStart KroneckerFactors::begin_fold(const Eigen::Ref<const 
                      .g_stride = g_rows.outerStride(),
                      .a_coefficient = fold * a_scale,
                      .g_coefficient = fold * g_scale,
-                     .split = a_split < 0 ? n : std::min(a_split, n)};
+                     .split = settings.a_split < 0 ? n : std::min(settings.a_split, n)};
     ++batches_;
     return FoldStart::kInPlace;
   }

@@ -96,8 +96,6 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
     a_cost[i] = syrk_cost(s.spatial_locations / stride, s.in_with_bias);
     cost[i] = a_cost[i] + syrk_cost(s.spatial_locations, s.out);
   }
-  stats_split_.resize(layers_.size());
-  for (std::size_t i = 0; i < layers_.size(); ++i) stats_split_[i] = layers_[i].in_with_bias;
   const auto costliest = static_cast<std::size_t>(std::max_element(cost.begin(), cost.end()) - cost.begin());
   {
     std::vector<double> others = cost;
@@ -111,9 +109,8 @@ KfacOptimizer::KfacOptimizer(std::vector<LayerShape> layers, KfacConfig config)
     const double a = a_cost[costliest];
     const double f = std::clamp((load[0] + cost[costliest] - load[1]) / (2.0 * a), 0.0, 1.0);
     const Eigen::Index n = layers_[costliest].in_with_bias;
-    stats_split_[costliest] =
-        std::clamp<Eigen::Index>(std::llround(static_cast<double>(n) * (1.0 - std::sqrt(f))), 0, n);
-    stats_split_layer_ = static_cast<int>(costliest);
+    stats_split_column_ = std::clamp<Eigen::Index>(std::llround(static_cast<double>(n) * (1.0 - std::sqrt(f))), 0, n);
+    stats_split_layer_ = costliest;
   }
   // Apply groups of the exact-damping layers (cost out * in * (out + in) per layer), the same
   // greedy split; factored layers (-1) split themselves.
@@ -164,12 +161,17 @@ void KfacOptimizer::check_statistics(std::size_t i, const Eigen::Ref<const RowMa
   }
 }
 
+KroneckerFactors::FoldSettings KfacOptimizer::fold_settings(std::size_t i) const {
+  return {.decay = config_.stats_decay,
+          .plain_average_batches = std::max(1, config_.cold_iterations),
+          .a_row_stride = statistics_location_stride(layers_[i], config_),
+          .a_split = i == stats_split_layer_ ? stats_split_column_ : -1};
+}
+
 bool KfacOptimizer::fold_statistics(std::size_t i, const Eigen::Ref<const RowMatrixXf>& a_rows,
                                     const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size,
                                     Eigen::MatrixXf& scratch, std::string* reason) {
-  const int stride = statistics_location_stride(layers_[i], config_);
-  return factors_[i].accumulate(a_rows, g_rows, batch_size, config_.stats_decay, std::max(1, config_.cold_iterations),
-                                scratch, reason, stride, stats_split_[i]);
+  return factors_[i].accumulate(a_rows, g_rows, batch_size, fold_settings(i), scratch, reason);
 }
 
 bool KfacOptimizer::accumulate_statistics(int layer, const Eigen::Ref<const RowMatrixXf>& a_rows,
@@ -195,12 +197,10 @@ int KfacOptimizer::accumulate_all_statistics(std::span<const ConstMatrixView> a_
   std::vector<std::uint8_t> ok(layers_.size(), 0);
   // The split layer's checks and bookkeeping first, on this thread; then each group folds its
   // layers and its part of the split layer (disjoint memory). Each group has its scratch.
-  const auto split = static_cast<std::size_t>(stats_split_layer_);
+  const std::size_t split = stats_split_layer_;
   KroneckerFactors::FoldPlan plan;
-  const KroneckerFactors::FoldStart start =
-      factors_[split].begin_fold(a_rows[split], g_rows[split], batch_size, config_.stats_decay,
-                                 std::max(1, config_.cold_iterations), stats_scratch_[0], &reasons[split],
-                                 statistics_location_stride(layers_[split], config_), stats_split_[split], &plan);
+  const KroneckerFactors::FoldStart start = factors_[split].begin_fold(
+      a_rows[split], g_rows[split], batch_size, fold_settings(split), stats_scratch_[0], &reasons[split], &plan);
   ok[split] = start != KroneckerFactors::FoldStart::kRejected ? 1 : 0;
   auto group = [&](int which) {
     for (std::size_t i = 0; i < layers_.size(); ++i) {

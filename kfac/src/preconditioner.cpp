@@ -60,14 +60,14 @@ void truncate_g_inverse(const Eigen::MatrixXf& g_inv, float tolerance, Eigen::Ma
   Eigen::VectorXf l;
   if (!detail::symmetric_eigen(g_inv, vectors, l)) return;
   const float l_max = l(n - 1);
-  if (!l.allFinite() || !(l(0) > 0.0F)) return;
+  if (!(l(0) > 0.0F)) return;  // symmetric_eigen's results are finite
   Eigen::Index k = 0;
   while (k < n && (l_max - l(k)) > tolerance * (l_max + l(k))) ++k;
   if (3 * k > n) return;
   const float shared = 2.0F * l(k) * l_max / (l(k) + l_max);
   Eigen::MatrixXf kept = vectors.leftCols(k);
   Eigen::VectorXf weights = l.head(k).array() - shared;
-  if (!kept.allFinite() || !weights.allFinite() || !std::isfinite(shared)) return;
+  if (!weights.allFinite() || !std::isfinite(shared)) return;
   v.swap(kept);
   s.swap(weights);
   c = shared;

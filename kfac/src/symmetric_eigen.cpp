@@ -8,23 +8,17 @@
 
 #ifdef XACKTR_KFAC_SYEVD
 // LAPACK (Fortran) and OpenBLAS entry points; the trailing size_t are gfortran's hidden lengths of
-// the character arguments.
+// the character arguments. The names are the libraries' own.
+// NOLINTBEGIN(readability-identifier-naming)
 extern "C" {
 void ssyevd_(const char* jobz, const char* uplo, const int* n, float* a, const int* lda, float* w, float* work,
              const int* lwork, int* iwork, const int* liwork, int* info, std::size_t jobz_len, std::size_t uplo_len);
 void openblas_set_num_threads(int num_threads);
 }
+// NOLINTEND(readability-identifier-naming)
 #endif
 
 namespace xacktr::kfac::detail {
-
-bool symmetric_eigen_reference(const Eigen::MatrixXf& m, Eigen::MatrixXf& vectors, Eigen::VectorXf& values) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> solver(m, Eigen::ComputeEigenvectors);
-  if (solver.info() != Eigen::Success) return false;
-  vectors = solver.eigenvectors();
-  values = solver.eigenvalues();
-  return vectors.allFinite() && values.allFinite();
-}
 
 #ifdef XACKTR_KFAC_SYEVD
 
@@ -64,7 +58,11 @@ bool symmetric_eigen(const Eigen::MatrixXf& m, Eigen::MatrixXf& vectors, Eigen::
 bool symmetric_eigen_uses_lapack() noexcept { return false; }
 
 bool symmetric_eigen(const Eigen::MatrixXf& m, Eigen::MatrixXf& vectors, Eigen::VectorXf& values) {
-  return symmetric_eigen_reference(m, vectors, values);
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> solver(m, Eigen::ComputeEigenvectors);
+  if (solver.info() != Eigen::Success) return false;
+  vectors = solver.eigenvectors();
+  values = solver.eigenvalues();
+  return vectors.allFinite() && values.allFinite();
 }
 
 #endif

@@ -15,10 +15,6 @@ namespace xacktr::kfac::detail {
 // a result is not finite.
 [[nodiscard]] bool symmetric_eigen(const Eigen::MatrixXf& m, Eigen::MatrixXf& vectors, Eigen::VectorXf& values);
 
-// Eigen's solver alone, whatever the build: the reference the LAPACK path is tested against.
-[[nodiscard]] bool symmetric_eigen_reference(const Eigen::MatrixXf& m, Eigen::MatrixXf& vectors,
-                                             Eigen::VectorXf& values);
-
 // True when symmetric_eigen uses LAPACK's ssyevd.
 [[nodiscard]] bool symmetric_eigen_uses_lapack() noexcept;
 

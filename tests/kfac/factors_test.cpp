@@ -255,10 +255,13 @@ TEST(KfacFactors, FoldCutInTwoPartsIsTheSameAverage) {
       RowMatrixXf a = random_inputs(rng, 5 * 3, 23);
       const RowMatrixXf g = random_rows(rng, 5 * 3, 4);
       if (b == 4) a(2, 2) = 1e19F;  // huge: the checked path
-      ASSERT_TRUE(whole.accumulate(a, g, 5, 0.9F, 2, scratch, &reason, 2));
-      ASSERT_TRUE(serial.accumulate(a, g, 5, 0.9F, 2, scratch, &reason, 2, cut));
+      const KroneckerFactors::FoldSettings uncut{.decay = 0.9F, .plain_average_batches = 2, .a_row_stride = 2};
+      KroneckerFactors::FoldSettings cut_settings = uncut;
+      cut_settings.a_split = cut;
+      ASSERT_TRUE(whole.accumulate(a, g, 5, uncut, scratch, &reason));
+      ASSERT_TRUE(serial.accumulate(a, g, 5, cut_settings, scratch, &reason));
       KroneckerFactors::FoldPlan plan;
-      const auto start = threaded.begin_fold(a, g, 5, 0.9F, 2, scratch, &reason, 2, cut, &plan);
+      const auto start = threaded.begin_fold(a, g, 5, cut_settings, scratch, &reason, &plan);
       ASSERT_EQ(start, b == 4 ? KroneckerFactors::FoldStart::kFolded : KroneckerFactors::FoldStart::kInPlace);
       if (start == KroneckerFactors::FoldStart::kInPlace) {
         std::thread second([&] { threaded.fold_part(plan, 1); });

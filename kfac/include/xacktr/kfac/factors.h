@@ -27,7 +27,7 @@ class KroneckerFactors {
   explicit KroneckerFactors(const LayerShape& shape);
 
   // Folds one batch in: new = w * old + (1 - w) * batch with w = n / (n + 1) for the first
-  // plain_average_batches batches (n = batches so far) and w = decay afterwards. Returns false,
+  // settings.plain_average_batches batches (n = batches so far) and w = settings.decay afterwards. Returns false,
   // with the reason in *reason, and changes nothing if a batch covariance is not finite.
   // Only the lower triangles are updated (symmetric rank-k updates in place when the rows are
   // finite and small enough that no sum can overflow; otherwise through `scratch`, checked).
@@ -36,15 +36,21 @@ class KroneckerFactors {
   // (1 - w) / scale, without a pass over the whole matrix for the "w * old"; when scale would fall
   // below kMinScale (and at the first batch, w = 0) the stored matrices are multiplied by it once
   // and it restarts at 1.
-  // a_row_stride s >= 1 (conv layers): the batch A uses only rows o, o + s, o + 2s, ... with
+  // settings.a_row_stride s >= 1 (conv layers): the batch A uses only rows o, o + s, o + 2s, ... with
   // o = batches() mod s, as 1/rows_used sum a a^T (an estimate of the full-row A; averaged over s
   // consecutive batches of the same data it equals the full one). G always uses every row.
   // `scratch` is caller-owned workspace (resized as needed). Shapes must have been validated.
-  // `a_split` (clamped to [0, in_with_bias]): the column where the in-place A update is cut in
-  // two (see begin_fold); the result depends on it, bit for bit, but not on how the parts run.
+  struct FoldSettings {
+    float decay = 0.99F;
+    int plain_average_batches = 1;
+    int a_row_stride = 1;
+    // Clamped to [0, in_with_bias] (negative: in_with_bias): the column where the in-place A
+    // update is cut in two (see begin_fold); the result depends on it, bit for bit, but not on
+    // how the parts run.
+    Eigen::Index a_split = -1;
+  };
   bool accumulate(const Eigen::Ref<const RowMatrixXf>& a_rows, const Eigen::Ref<const RowMatrixXf>& g_rows,
-                  int batch_size, float decay, int plain_average_batches, Eigen::MatrixXf& scratch, std::string* reason,
-                  int a_row_stride = 1, Eigen::Index a_split = -1);
+                  int batch_size, const FoldSettings& settings, Eigen::MatrixXf& scratch, std::string* reason);
 
   // accumulate() in pieces, so that two threads can share one large factor: begin_fold() takes
   // the same arguments and does all but the in-place rank updates. kInPlace: those remain, and
@@ -62,9 +68,9 @@ class KroneckerFactors {
     Eigen::Index split = 0;
   };
   [[nodiscard]] FoldStart begin_fold(const Eigen::Ref<const RowMatrixXf>& a_rows,
-                                     const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size, float decay,
-                                     int plain_average_batches, Eigen::MatrixXf& scratch, std::string* reason,
-                                     int a_row_stride, Eigen::Index a_split, FoldPlan* plan);
+                                     const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size,
+                                     const FoldSettings& settings, Eigen::MatrixXf& scratch, std::string* reason,
+                                     FoldPlan* plan);
   void fold_part(const FoldPlan& plan, int part);
 
   // The factors as full symmetric matrices (mirrored from the stored lower triangles: a copy).

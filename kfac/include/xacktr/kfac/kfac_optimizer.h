@@ -126,6 +126,8 @@ class KfacOptimizer {
   [[nodiscard]] std::size_t checked(int layer) const;
   void check_statistics(std::size_t i, const Eigen::Ref<const RowMatrixXf>& a_rows,
                         const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size) const;
+  // Layer i's decay schedule, A row stride and A split, for its KroneckerFactors folds.
+  [[nodiscard]] KroneckerFactors::FoldSettings fold_settings(std::size_t i) const;
   bool fold_statistics(std::size_t i, const Eigen::Ref<const RowMatrixXf>& a_rows,
                        const Eigen::Ref<const RowMatrixXf>& g_rows, int batch_size, Eigen::MatrixXf& scratch,
                        std::string* reason);
@@ -151,8 +153,8 @@ class KfacOptimizer {
   std::unique_ptr<RefreshWorker> worker_;
   // Scratch (no state): reused buffers for statistics and preconditioning.
   std::vector<int> stats_group_;                // statistics group (0 or 1) of each layer, -1: the split layer
-  int stats_split_layer_ = -1;                  // the costliest layer: its A update is cut in two parts
-  std::vector<Eigen::Index> stats_split_;       // per layer: the A split column (in_with_bias: none)
+  std::size_t stats_split_layer_ = 0;           // the costliest layer: its A update is cut in two parts
+  Eigen::Index stats_split_column_ = 0;         // where (KroneckerFactors::FoldSettings::a_split)
   std::vector<int> apply_group_;                // step: apply group (0 or 1) of exact-damping layers, -1 factored
   std::vector<Eigen::MatrixXf> apply_scratch_;  // per layer: scratch of the grouped applies
   Eigen::MatrixXf stats_scratch_[2];            // one per statistics group
