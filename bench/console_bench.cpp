@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_timing.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/rng.h"
 #include "xacktr/emu/console_env.h"
@@ -30,11 +31,7 @@ using xacktr::emu::Env;
 // CPU time of this thread: the machine is shared, so wall-clock time would count other processes.
 struct Clock {
   using time_point = double;
-  static double now() {
-    timespec ts{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-  }
+  static double now() { return xacktr::bench::thread_cpu_seconds(); }
 };
 
 double seconds_since(double start) { return Clock::now() - start; }

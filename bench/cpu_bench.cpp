@@ -20,17 +20,14 @@
 #include <string>
 #include <vector>
 
+#include "bench_timing.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
 #include "xacktr/emu/m6502.h"
 
 namespace {
 
-double cpu_time_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
+using xacktr::bench::process_cpu_seconds;
 
 using xacktr::emu::FlatMemoryBus;
 using xacktr::emu::M6502;
@@ -64,7 +61,7 @@ RunResult run_once(const std::vector<std::uint8_t>& image, Driver driver) {
   cpu.state().pc = 0x0400;
   cpu.state().s = 0xFF;
   const auto start = std::chrono::steady_clock::now();
-  const double cpu_start = cpu_time_seconds();
+  const double cpu_start = process_cpu_seconds();
   if (driver == Driver::kRunUntil) {
     for (;;) {
       cpu.run_until(cpu.state().cycles + 1'000'000);
@@ -79,7 +76,7 @@ RunResult run_once(const std::vector<std::uint8_t>& image, Driver driver) {
       if (cpu.state().pc == pc || cpu.state().jammed || cpu.state().cycles > 1'000'000'000) break;
     }
   }
-  const double cpu_stop = cpu_time_seconds();
+  const double cpu_stop = process_cpu_seconds();
   const auto stop = std::chrono::steady_clock::now();
   return {cpu.state().cycles, std::chrono::duration<double>(stop - start).count(), cpu_stop - cpu_start,
           cpu.state().pc};

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_timing.h"
 #include "xacktr/expert/dataset_io.h"
 #include "xacktr/expert/maze_solver.h"
 #include "xacktr/expert/plane_codec.h"
@@ -35,11 +36,7 @@ std::size_t rss_bytes() {
 }
 
 // CPU time of this thread: robust against other processes sharing the cores.
-double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
+using xacktr::bench::thread_cpu_seconds;
 
 double mib(std::size_t bytes) { return static_cast<double>(bytes) / (1024.0 * 1024.0); }
 

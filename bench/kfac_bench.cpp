@@ -30,7 +30,7 @@
 #include <string>
 #include <vector>
 
-#include "kfac_bench_timing.h"
+#include "bench_timing.h"
 #include "xacktr/core/rng.h"
 #include "xacktr/kfac/kfac_optimizer.h"
 #include "xacktr/nn/architecture.h"
@@ -46,9 +46,9 @@ using namespace xacktr::kfac;
 // kfac_bench_accuracy.cpp and kfac_bench_layers.cpp.
 int run_accuracy(const std::string& checkpoint, const std::string& previous, float damping, bool spectrum);
 int run_layers(int batch, int repeats, int interval, bool eigen_fc, const KfacConfig& base);
-using kfac_bench::median;
-using kfac_bench::process_cpu_seconds;
-using kfac_bench::wall_seconds;
+using xacktr::bench::median;
+using xacktr::bench::process_cpu_seconds;
+using xacktr::bench::wall_seconds;
 
 namespace {
 

@@ -19,7 +19,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
-#include "kfac_bench_timing.h"
+#include "bench_timing.h"
 #include "xacktr/core/binary_io.h"
 #include "xacktr/core/file_io.h"
 #include "xacktr/core/rng.h"
@@ -27,7 +27,7 @@
 #include "xacktr/kfac/preconditioner.h"
 
 using namespace xacktr::kfac;
-using kfac_bench::thread_seconds;
+using xacktr::bench::thread_cpu_seconds;
 
 namespace {
 
@@ -157,13 +157,13 @@ void compare_warm(const Eigen::MatrixXf& a_previous, const Eigen::MatrixXf& a, c
     std::printf("warm start: failed: %s\n", failure.c_str());
     return;
   }
-  double t0 = thread_seconds();
+  double t0 = thread_cpu_seconds();
   const bool cold_ok = cold.compute(InverseMethod::kLowRankFactoredDamping, a, g, damping, &failure, options);
-  const double cold_s = thread_seconds() - t0;
-  t0 = thread_seconds();
+  const double cold_s = thread_cpu_seconds() - t0;
+  t0 = thread_cpu_seconds();
   const bool warm_ok =
       warm.compute(InverseMethod::kLowRankFactoredDamping, a, g, damping, &failure, options, &previous.basis);
-  const double warm_s = thread_seconds() - t0;
+  const double warm_s = thread_cpu_seconds() - t0;
   if (!cold_ok || !warm_ok) {
     std::printf("warm start: failed: %s\n", failure.c_str());
     return;
@@ -205,12 +205,12 @@ void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& 
   xacktr::Rng rng(11);
   LayerPreconditioner exact;
   std::string failure;
-  double t0 = thread_seconds();
+  double t0 = thread_cpu_seconds();
   if (!exact.compute(InverseMethod::kCholeskyFactoredDamping, a, g, damping, &failure, dense_g())) {
     std::printf("%s: exact factored damping failed: %s\n", name, failure.c_str());
     return;
   }
-  const double exact_refresh = thread_seconds() - t0;
+  const double exact_refresh = thread_cpu_seconds() - t0;
   if (spectrum) {
     spectrum_summary("A", a, exact.pi * std::sqrt(damping));
     spectrum_summary("G", g, std::sqrt(damping) / exact.pi);
@@ -225,9 +225,9 @@ void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& 
   const Eigen::MatrixXf lg = Eigen::LLT<Eigen::MatrixXf>(jg).matrixL();
   const Eigen::MatrixXf fisher = lg * gaussian(rng, out, in) * la.transpose();
   Eigen::MatrixXf p_iid, p_fisher, work;
-  t0 = thread_seconds();
+  t0 = thread_cpu_seconds();
   exact.apply(iid, p_iid, work);
-  const double exact_apply = thread_seconds() - t0;
+  const double exact_apply = thread_cpu_seconds() - t0;
   exact.apply(fisher, p_fisher, work);
   std::printf("\n%s: exact factored damping (Cholesky): refresh %.3f s, apply %.4f s (thread CPU, 1 thread)\n", name,
               exact_refresh, exact_apply);
@@ -240,16 +240,16 @@ void compare(const char* name, const Eigen::MatrixXf& a, const Eigen::MatrixXf& 
   };
   auto measure = [&](const LowRankOptions& options, Measured& m, std::string& text) {
     LayerPreconditioner approx;
-    double start = thread_seconds();
+    double start = thread_cpu_seconds();
     if (!approx.compute(InverseMethod::kLowRankFactoredDamping, a, g, damping, &failure, options)) {
       text = "failed: " + failure;
       return false;
     }
-    m.refresh = thread_seconds() - start;
+    m.refresh = thread_cpu_seconds() - start;
     Eigen::MatrixXf q_iid, q_fisher;
-    start = thread_seconds();
+    start = thread_cpu_seconds();
     approx.apply(iid, q_iid, work);
-    m.apply = thread_seconds() - start;
+    m.apply = thread_cpu_seconds() - start;
     approx.apply(fisher, q_fisher, work);
     m.g_kept = approx.g_v.cols() == 0 ? out : approx.g_v.cols();
     char line[160];

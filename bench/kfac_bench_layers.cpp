@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "kfac_bench_timing.h"
+#include "bench_timing.h"
 #include "xacktr/core/rng.h"
 #include "xacktr/kfac/kfac_optimizer.h"
 #include "xacktr/nn/architecture.h"
@@ -15,7 +15,7 @@
 
 using xacktr::Rng;
 using namespace xacktr::kfac;
-using kfac_bench::median_seconds;
+using xacktr::bench::median_thread_seconds;
 
 namespace {
 
@@ -89,7 +89,7 @@ int run_layers(int batch, int repeats, int interval, bool eigen_fc, const KfacCo
   double fc_rel = 0.0, fc_cos = 0.0;
   for (std::size_t i = 0; i < layers.size(); ++i) {
     const auto& s = layers[i];
-    const double stats = median_seconds(repeats, [&] {
+    const double stats = median_thread_seconds(repeats, [&] {
       if (!opt.accumulate_statistics(static_cast<int>(i), a_rows[i], g_rows[i], stats_batch)) std::abort();
     });
     stats_total += stats;
@@ -99,17 +99,17 @@ int run_layers(int batch, int repeats, int interval, bool eigen_fc, const KfacCo
     const bool big = s.in_with_bias > 1024;
     double eig_ref = NAN;
     if (eigen_fc || !big) {
-      eig_ref = median_seconds(big ? 1 : repeats, [&] {
+      eig_ref = median_thread_seconds(big ? 1 : repeats, [&] {
         if (!eig.compute(InverseMethod::kEigenExactDamping, fa, fg, config.damping, &failure)) std::abort();
       });
     }
-    const double chol_ref = median_seconds(repeats, [&] {
+    const double chol_ref = median_thread_seconds(repeats, [&] {
       if (!chol.compute(InverseMethod::kCholeskyFactoredDamping, fa, fg, config.damping, &failure)) std::abort();
     });
     const bool low_rank_ok =
         config.low_rank_a_rank > 0 && config.low_rank_a_rank + config.low_rank_oversampling < s.in_with_bias;
     if (low_rank_ok) {
-      lowr_refresh[i] = median_seconds(big ? 1 : repeats, [&] {
+      lowr_refresh[i] = median_thread_seconds(big ? 1 : repeats, [&] {
         if (!lowr.compute(InverseMethod::kLowRankFactoredDamping, fa, fg, config.damping, &failure,
                           config.low_rank_options()))
           std::abort();
@@ -117,11 +117,11 @@ int run_layers(int batch, int repeats, int interval, bool eigen_fc, const KfacCo
     }
     Eigen::MatrixXf out, work, out2;
     const Eigen::MatrixXf grad = grads[i];
-    if (!std::isnan(eig_ref)) eig_apply[i] = median_seconds(repeats, [&] { eig.apply(grad, out, work); });
-    chol_apply[i] = median_seconds(repeats, [&] { chol.apply(grad, out2, work); });
+    if (!std::isnan(eig_ref)) eig_apply[i] = median_thread_seconds(repeats, [&] { eig.apply(grad, out, work); });
+    chol_apply[i] = median_thread_seconds(repeats, [&] { chol.apply(grad, out2, work); });
     if (low_rank_ok) {
       Eigen::MatrixXf out3;
-      lowr_apply[i] = median_seconds(repeats, [&] { lowr.apply(grad, out3, work); });
+      lowr_apply[i] = median_thread_seconds(repeats, [&] { lowr.apply(grad, out3, work); });
     }
     if (big && !std::isnan(eig_ref)) {
       fc_rel = (out2 - out).norm() / out.norm();
@@ -153,14 +153,14 @@ int run_layers(int batch, int repeats, int interval, bool eigen_fc, const KfacCo
     w.emplace_back(weights[i].data(), weights[i].rows(), weights[i].cols());
   }
   (void)opt.step(g, w);  // installs the initial preconditioner (not timed)
-  const double step = median_seconds(repeats, [&] {
+  const double step = median_thread_seconds(repeats, [&] {
     if (opt.step(g, w).kind != UpdateReport::Kind::kKfac) std::abort();
   });
 
   std::vector<RowMatrixXf> velocity;
   velocity.reserve(layers.size());
   for (const auto& s : layers) velocity.push_back(RowMatrixXf::Zero(s.out, s.in_with_bias));
-  const double sgd = median_seconds(std::max(repeats, 5), [&] {
+  const double sgd = median_thread_seconds(std::max(repeats, 5), [&] {
     for (std::size_t i = 0; i < layers.size(); ++i) {
       velocity[i] = 0.9F * velocity[i] + grads[i];
       weights[i] -= 0.125F * velocity[i];

@@ -20,6 +20,7 @@
 #include <omp.h>
 #endif
 
+#include "bench_timing.h"
 #include "xacktr/core/rng.h"
 #include "xacktr/nn/losses.h"
 #include "xacktr/nn/network.h"
@@ -168,10 +169,7 @@ int main(int argc, char** argv) {
     fb_frac.push_back(fb * fwd_bwd_flops / 1e9 / roof);
     learner_frac.push_back(l * learner_flops / 1e9 / roof);
   }
-  const auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
-  };
+  using xacktr::bench::median;
   const double roof = median(roof_g);
 
   std::printf(

@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench_timing.h"
 #include "xacktr/runtime/wait.h"
 
 namespace ring_bench {
@@ -59,11 +60,7 @@ inline void pin_to_cpu(std::thread& t, int cpu) {
 // the whole time). Far below 200% for spinning candidates means the machine was busy.
 inline double g_last_cpu_percent = 0.0;
 
-inline double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
-}
+using xacktr::bench::thread_cpu_seconds;
 
 inline double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

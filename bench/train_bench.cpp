@@ -38,6 +38,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench_timing.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/rng.h"
 #include "xacktr/emu/env.h"
@@ -89,12 +90,7 @@ struct Options {
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  if (v.empty()) return 0.0;
-  const std::size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using xacktr::bench::median;
 
 // Runs batch() (which does `units` units of work) repeatedly for about `seconds` (at least twice);
 // returns the best units per second: on a shared machine the least disturbed batch.
