@@ -10,6 +10,7 @@
 #include <string>
 #include <thread>
 
+#include "busy_clock.h"
 #include "train_checkpoint.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
@@ -29,60 +30,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-std::string format_count(double v) {
-  char buf[32];
-  if (v >= 1e6) {
-    std::snprintf(buf, sizeof buf, "%.2fM", v / 1e6);
-  } else if (v >= 1e3) {
-    std::snprintf(buf, sizeof buf, "%.1fk", v / 1e3);
-  } else {
-    std::snprintf(buf, sizeof buf, "%.0f", v);
-  }
-  return buf;
-}
-
-std::string format_duration(double s) {
-  char buf[32];
-  if (!(s >= 0) || s > 1e7) return "--";
-  const auto t = static_cast<long>(s);
-  if (t >= 3600) {
-    std::snprintf(buf, sizeof buf, "%ldh%02ldm", t / 3600, (t / 60) % 60);
-  } else {
-    std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
-  }
-  return buf;
-}
-
-// The busy time of one thread, readable at any moment from another thread (runtime health) and
-// exact also while the thread is in the middle of a busy stretch. One atomic word holds either
-// 2 * total_ns (idle) or 2 * (start_ns - total_ns) + 1 (busy since start_ns), times in ns since
-// the clock's origin; so busy_ns(now) is total_ns, or now - (start_ns - total_ns) while busy.
-// Threading: begin()/end() from the owning thread only; busy_ns() from any thread.
-class BusyClock {
- public:
-  explicit BusyClock(Clock::time_point origin) : origin_(origin) {}
-  void begin() noexcept {
-    const std::int64_t total = word_.load(std::memory_order_relaxed) / 2;  // own writes only
-    word_.store(2 * (now_ns() - total) + 1, std::memory_order_relaxed);
-  }
-  void end() noexcept {
-    const std::int64_t offset = word_.load(std::memory_order_relaxed) / 2;  // own writes only
-    word_.store(2 * (now_ns() - offset), std::memory_order_relaxed);
-  }
-  // Relaxed: a statistic; the reader needs no ordering with the owner's other memory.
-  [[nodiscard]] std::int64_t busy_ns() const noexcept {
-    const std::int64_t word = word_.load(std::memory_order_relaxed);
-    return (word & 1) != 0 ? now_ns() - word / 2 : word / 2;
-  }
-
- private:
-  [[nodiscard]] std::int64_t now_ns() const noexcept {
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - origin_).count();
-  }
-  Clock::time_point origin_;
-  std::atomic<std::int64_t> word_{0};
-};
 
 // What the learner thread reports per update.
 struct UpdateOutcome {
@@ -341,8 +288,8 @@ TrainProgress Trainer::run() {
   (void)free_buffers.try_push(0);
   (void)free_buffers.try_push(1);
   const bool has_expert = static_cast<bool>(m.hooks.expert_source) && config_.expert_coef > 0.0F;
-  BusyClock learner_clock(start);  // learner thread's busy time, read live by the health reports
-  double learner_idle = 0;         // learner thread only until it is joined
+  detail::BusyClock learner_clock(start);  // learner thread's busy time, read live by the health reports
+  double learner_idle = 0;                 // learner thread only until it is joined
   const std::vector<double> actor_busy_at_start = m.pool->busy_seconds();
   m.acting_seconds = 0;
   m.inference_seconds = 0;
@@ -447,17 +394,7 @@ TrainProgress Trainer::run() {
       const double eta = row.frames_per_second > 0
                              ? static_cast<double>(config_.total_frames - m.book.frames) / row.frames_per_second
                              : -1;
-      char bar[21];
-      const int filled = static_cast<int>(fraction * 20);
-      for (int i = 0; i < 20; ++i) bar[i] = i < filled ? '#' : '.';
-      bar[20] = '\0';
-      std::printf(
-          "%s[%s] %5.1f%% update %lld frames %s %s fps episodes %lld return mean %.3f median %.3f | pl %.3f "
-          "vl %.3f ent %.3f exp %.3f kl %.2f | ETA %s%s",
-          tty ? "\r" : "", bar, 100 * fraction, static_cast<long long>(m.book.update),
-          format_count(static_cast<double>(m.book.frames)).c_str(), format_count(row.frames_per_second).c_str(),
-          static_cast<long long>(m.book.episodes), sum.mean, sum.median, row.policy_loss, row.value_loss, row.entropy,
-          row.expert_loss, row.kl_scale, format_duration(eta).c_str(), tty ? "" : "\n");
+      std::printf("%s%s%s", tty ? "\r" : "", progress_line(row, fraction, eta).c_str(), tty ? "" : "\n");
       std::fflush(stdout);
     }
   };

@@ -1,6 +1,7 @@
 #include "xacktr/runtime/training_log.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <numeric>
 #include <sstream>
@@ -125,6 +126,51 @@ Summary summarize(std::vector<double> values) {
   const std::size_t n = values.size();
   const double median = n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
   return {mean, median};
+}
+
+namespace {
+
+std::string format_count(double v) {
+  char buf[32];
+  if (v >= 1e6) {
+    std::snprintf(buf, sizeof buf, "%.2fM", v / 1e6);
+  } else if (v >= 1e3) {
+    std::snprintf(buf, sizeof buf, "%.1fk", v / 1e3);
+  } else {
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+  }
+  return buf;
+}
+
+std::string format_duration(double s) {
+  char buf[32];
+  if (!(s >= 0) || s > 1e7) return "--";
+  const auto t = static_cast<long>(s);
+  if (t >= 3600) {
+    std::snprintf(buf, sizeof buf, "%ldh%02ldm", t / 3600, (t / 60) % 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
+  }
+  return buf;
+}
+
+}  // namespace
+
+std::string progress_line(const ProgressRow& row, double fraction, double eta_seconds) {
+  const double clamped = std::isfinite(fraction) ? std::clamp(fraction, 0.0, 1.0) : 0.0;
+  char bar[21];
+  const int filled = static_cast<int>(clamped * 20);
+  for (int i = 0; i < 20; ++i) bar[i] = i < filled ? '#' : '.';
+  bar[20] = '\0';
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "[%s] %5.1f%% update %lld frames %s %s fps episodes %lld return mean %.3f median %.3f | pl %.3f "
+                "vl %.3f ent %.3f exp %.3f kl %.2f | ETA %s",
+                bar, 100 * clamped, static_cast<long long>(row.update),
+                format_count(static_cast<double>(row.frames)).c_str(), format_count(row.frames_per_second).c_str(),
+                static_cast<long long>(row.episodes), row.mean_return, row.median_return, row.policy_loss,
+                row.value_loss, row.entropy, row.expert_loss, row.kl_scale, format_duration(eta_seconds).c_str());
+  return line;
 }
 
 }  // namespace xacktr::runtime

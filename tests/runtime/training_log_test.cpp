@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 
@@ -18,6 +19,35 @@ std::filesystem::path temp_dir(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+TEST(TrainingLog, ProgressLineShowsBarCountsAndEta) {
+  const ProgressRow row{.update = 120,
+                        .frames = 1'234'567,
+                        .frames_per_second = 45'600,
+                        .episodes = 77,
+                        .mean_return = 0.5,
+                        .median_return = 1,
+                        .policy_loss = -0.012,
+                        .value_loss = 0.25,
+                        .entropy = 0.875,
+                        .expert_loss = 0.125,
+                        .kl_scale = 0.75};
+  EXPECT_EQ(progress_line(row, 0.25, 187),
+            "[#####...............]  25.0% update 120 frames 1.23M 45.6k fps episodes 77 return mean 0.500 median "
+            "1.000 | pl -0.012 vl 0.250 ent 0.875 exp 0.125 kl 0.75 | ETA 3m07s");
+  const std::string hours = progress_line(ProgressRow{.frames = 999}, 1.0, 3720);
+  EXPECT_EQ(hours.substr(0, 29), "[####################] 100.0%");
+  EXPECT_NE(hours.find("frames 999 0 fps"), std::string::npos) << hours;
+  EXPECT_NE(hours.find("ETA 1h02m"), std::string::npos) << hours;
+  for (const double eta : {-1.0, 2e7, std::nan("")}) {
+    const std::string line = progress_line(ProgressRow{}, 0.5, eta);
+    EXPECT_EQ(line.substr(line.size() - 6), "ETA --") << eta;
+  }
+  // Out-of-range fractions are clamped, never an overrun bar.
+  EXPECT_EQ(progress_line(ProgressRow{}, 3.0, 0).substr(0, 29), "[####################] 100.0%");
+  EXPECT_EQ(progress_line(ProgressRow{}, -1.0, 0).substr(0, 29), "[....................]   0.0%");
+  EXPECT_EQ(progress_line(ProgressRow{}, std::nan(""), 0).substr(0, 29), "[....................]   0.0%");
 }
 
 TEST(TrainingLog, RowsRoundTripAndAppendAcrossReopen) {

@@ -64,4 +64,10 @@ struct Summary {
 };
 [[nodiscard]] Summary summarize(std::vector<double> values);
 
+// The console's progress line for `row`: a 20-character bar filled to `fraction` (clamped to
+// [0, 1]), the update, frames ("1.23M", "45.6k"), frames per second, episodes, the returns, the
+// losses, the KL scale and the ETA ("1h02m", "3m07s"; "--" when `eta_seconds` is negative, not
+// finite or above 10^7). No newline or carriage return.
+[[nodiscard]] std::string progress_line(const ProgressRow& row, double fraction, double eta_seconds);
+
 }  // namespace xacktr::runtime
