@@ -129,7 +129,7 @@ int main(int argc, char** argv) {
       raw_env->restore(blob);
       raw_env->step(0);
     }
-    const double restore_step_us = seconds_since(start) * 1e6 / (snap_n / 10);
+    const double restore_step_us = seconds_since(start) * 1e6 / static_cast<double>(snap_n / 10);
 
     std::printf("console_bench cart:%s, %zu frames, best of %d, one core\n", cart.c_str(), frames, runs);
     std::printf("  raw env steps (frames/s)            %12.0f\n", raw_fps);

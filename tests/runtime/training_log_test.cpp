@@ -157,7 +157,7 @@ TEST(Plot, RunPlotHasTheRightSizeAndDrawsTheCurves) {
   int eval_pixels = 0;
   for (int y = 0; y < img.rows; ++y) {
     for (int x = 0; x < img.cols; ++x) {
-      const auto p = img.at<cv::Vec3b>(y, x);
+      const auto& p = img.at<cv::Vec3b>(y, x);
       if (p == cv::Vec3b(200, 90, 30)) ++mean_pixels;
       if (p == cv::Vec3b(30, 30, 220)) ++eval_pixels;
     }
