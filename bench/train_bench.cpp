@@ -71,6 +71,7 @@ constexpr double kPaperFramesPerSecond = 1500.0;
 constexpr double kPaperAgentStepsPerSecond = 1070.0;
 
 struct Options {
+  std::string config_file;  // JSON (docs/training.md) under the flags below, e.g. kfac settings
   std::string env = "maze:my-way-home-very-sparse";
   int envs = 32;
   int updates = 3;
@@ -382,14 +383,17 @@ Options parse(int argc, char** argv) {
       continue;
     }
     if (i + 1 >= argc) {
-      std::fprintf(stderr,
-                   "usage: train_bench [--env NAME] [--envs N] [--updates N] [--runs N] [--actor-threads N] "
-                   "[--nn-threads N] [--expert FILE | --expert-episodes N] [--modes sync,pipelined] "
-                   "[--experts none,expert] [--limit-seconds S] [--no-limits] [--no-train]\n");
+      std::fprintf(
+          stderr,
+          "usage: train_bench [--config FILE] [--env NAME] [--envs N] [--updates N] [--runs N] [--actor-threads N] "
+          "[--nn-threads N] [--expert FILE | --expert-episodes N] [--modes sync,pipelined] "
+          "[--experts none,expert] [--limit-seconds S] [--no-limits] [--no-train]\n");
       std::exit(2);
     }
     const std::string v = argv[++i];
-    if (arg == "--env") {
+    if (arg == "--config") {
+      o.config_file = v;
+    } else if (arg == "--env") {
       o.env = v;
     } else if (arg == "--envs") {
       o.envs = parse_int(arg, v, 1, 4096);
@@ -431,7 +435,7 @@ Options parse(int argc, char** argv) {
 
 int run(int argc, char** argv) {
   const Options o = parse(argc, argv);
-  rt::TrainConfig base;
+  rt::TrainConfig base = o.config_file.empty() ? rt::TrainConfig{} : rt::load_train_config(o.config_file);
   base.env = o.env;
   base.num_envs = o.envs;
   base.actor_threads = o.actor_threads;
@@ -447,10 +451,10 @@ int run(int argc, char** argv) {
     std::fclose(f);
   }
   std::printf(
-      "train_bench: %s, %d envs x T=%d, paper net, frame skip %d, %d actor thread(s), %d nn threads; "
-      "load average %.1f on %u hardware threads\n",
-      o.env.c_str(), o.envs, base.rollout_steps, base.preprocess.frame_skip, o.actor_threads, o.nn_threads, load1,
-      std::thread::hardware_concurrency());
+      "train_bench: %s, %d envs x T=%d, paper net, frame skip %d, %d actor thread(s), %d nn threads, "
+      "K-FAC statistics on %.4g of the rollout; load average %.1f on %u hardware threads\n",
+      o.env.c_str(), o.envs, base.rollout_steps, base.preprocess.frame_skip, o.actor_threads, o.nn_threads,
+      static_cast<double>(base.kfac.stats_sample_fraction), load1, std::thread::hardware_concurrency());
 
   std::shared_ptr<const ex::ExpertSampler> sampler;
   if (o.with_expert) sampler = make_sampler(o, base);
