@@ -222,7 +222,7 @@ int run_learner(int updates, int warmup, int block, int threads, const KfacConfi
   std::printf(
       "kfac: stats_sample_fraction %.4g (%d samples), stats_conv_location_stride %d, stats_interval_updates %d, "
       "refresh every %d (lag %d, %s, nice %d), eigen_max_dim %d, low_rank_a_rank %d (power iterations %d)\n",
-      static_cast<double>(kfac.stats_sample_fraction), statistics_sample_count(batch, kfac.stats_sample_fraction),
+      static_cast<double>(kfac.stats_sample_fraction), statistics_sample_count(batch, kfac),
       kfac.stats_conv_location_stride, kfac.stats_interval_updates, kfac.refresh_interval_updates,
       kfac.refresh_lag_updates, kfac.background_refresh ? "background" : "inline", kfac.refresh_thread_nice,
       kfac.eigen_max_dim, kfac.low_rank_a_rank, kfac.low_rank_power_iterations);

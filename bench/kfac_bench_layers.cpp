@@ -67,7 +67,7 @@ int run_layers(int batch, int repeats, int interval, bool eigen_fc, const KfacCo
               Eigen::SimdInstructionSetsInUse());
   std::vector<RowMatrixXf> a_rows, g_rows, grads, weights;
   std::size_t params = 0;
-  const int stats_batch = statistics_sample_count(batch, config.stats_sample_fraction);
+  const int stats_batch = statistics_sample_count(batch, config);
   std::printf("statistics on %d of %d examples (stats_sample_fraction %.4g), conv A every %d-th location row\n",
               stats_batch, batch, static_cast<double>(config.stats_sample_fraction), config.stats_conv_location_stride);
   for (const auto& s : layers) {

@@ -47,6 +47,7 @@ void KfacConfig::validate() const {
           "stats_conv_location_stride must be >= 1, got " + std::to_string(stats_conv_location_stride));
   require(std::isfinite(low_rank_g_tolerance) && low_rank_g_tolerance >= 0.0F && low_rank_g_tolerance < 1.0F,
           "low_rank_g_tolerance must be in [0, 1), got " + std::to_string(low_rank_g_tolerance));
+  require(stats_min_samples >= 1, "stats_min_samples must be >= 1, got " + std::to_string(stats_min_samples));
   require(stats_conv_max_locations >= 1,
           "stats_conv_max_locations must be >= 1, got " + std::to_string(stats_conv_max_locations));
   require(stats_interval_updates >= 1,
@@ -56,10 +57,14 @@ void KfacConfig::validate() const {
   require(lr_decay_updates >= 0, "lr_decay_updates must be >= 0, got " + std::to_string(lr_decay_updates));
 }
 
-int statistics_sample_count(int batch, float fraction) {
+int statistics_sample_count(int batch, float fraction, int min_samples) {
   if (batch < 1) return 0;
   const auto n = static_cast<int>(std::lround(static_cast<double>(fraction) * static_cast<double>(batch)));
-  return std::clamp(n, 1, batch);
+  return std::clamp(n, std::clamp(min_samples, 1, batch), batch);
+}
+
+int statistics_sample_count(int batch, const KfacConfig& config) {
+  return statistics_sample_count(batch, config.stats_sample_fraction, config.stats_min_samples);
 }
 
 int statistics_location_stride(const LayerShape& shape, const KfacConfig& config) {

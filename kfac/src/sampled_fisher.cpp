@@ -47,13 +47,14 @@ void sample_fisher_output_gradients(std::span<const float> logits, std::span<con
   }
 }
 
-void choose_statistics_samples(int batch, float fraction, Rng& rng, std::vector<std::uint32_t>& out) {
+void choose_statistics_samples(int batch, int count, Rng& rng, std::vector<std::uint32_t>& out) {
   if (batch < 1) throw_invalid_argument("statistics samples: batch must be >= 1");
-  if (!(fraction > 0.0F && fraction <= 1.0F)) {
-    throw_invalid_argument("statistics samples: fraction must be in (0, 1], got " + std::to_string(fraction));
+  if (count < 1 || count > batch) {
+    throw_invalid_argument("statistics samples: count must be in [1, " + std::to_string(batch) + "], got " +
+                           std::to_string(count));
   }
   const auto n = static_cast<std::size_t>(batch);
-  const auto picked = static_cast<std::size_t>(statistics_sample_count(batch, fraction));
+  const auto picked = static_cast<std::size_t>(count);
   out.resize(n);
   for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<std::uint32_t>(i);
   if (picked == n) return;

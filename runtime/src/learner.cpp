@@ -46,7 +46,7 @@ Learner::Learner(const nn::Architecture& arch, const TrainConfig& config, std::s
   }
   const auto& layout = network_.layout();
   const int rollout_batch = config.num_envs * config.rollout_steps;
-  const int stats_batch = kfac::statistics_sample_count(rollout_batch, config.kfac.stats_sample_fraction);
+  const int stats_batch = kfac::statistics_sample_count(rollout_batch, config.kfac);
   if (stats_batch < rollout_batch) {
     stats_ws_ = std::make_unique<nn::Workspace>(layout, stats_batch, nn::WorkspaceMode::kTraining);
   }
@@ -73,13 +73,13 @@ void Learner::fisher_pass(nn::Workspace& ws, int batch) {
 
 int Learner::accumulate_fisher_statistics(int batch, LearnerPhaseSeconds& seconds) {
   const auto& layout = network_.layout();
-  const int picked = kfac::statistics_sample_count(batch, config_.kfac.stats_sample_fraction);
+  const int picked = kfac::statistics_sample_count(batch, config_.kfac);
   auto start = std::chrono::steady_clock::now();
   nn::Workspace* ws = &rollout_ws_;
   if (picked < batch) {
     if (!stats_ws_ || picked > stats_ws_->max_batch())
       throw_invalid_argument("learner: rollout larger than configured");
-    kfac::choose_statistics_samples(batch, config_.kfac.stats_sample_fraction, fisher_rng_, stats_pick_);
+    kfac::choose_statistics_samples(batch, picked, fisher_rng_, stats_pick_);
     // The subset's forward results are the rollout forward's: copied, not computed again.
     stats_ws_->gather_examples(rollout_ws_, stats_pick_);
     ws = stats_ws_.get();

@@ -150,6 +150,8 @@ TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) 
             f.lr_decay_updates = vv.get<std::int64_t>();
           else if (kk == "stats_sample_fraction")
             f.stats_sample_fraction = vv.get<float>();
+          else if (kk == "stats_min_samples")
+            f.stats_min_samples = vv.get<int>();
           else if (kk == "stats_conv_location_stride")
             f.stats_conv_location_stride = vv.get<int>();
           else if (kk == "low_rank_g_tolerance")
@@ -253,6 +255,7 @@ std::string train_config_json(const TrainConfig& c) {
                {"eigen_max_dim", f.eigen_max_dim},
                {"lr_decay_updates", f.lr_decay_updates},
                {"stats_sample_fraction", f.stats_sample_fraction},
+               {"stats_min_samples", f.stats_min_samples},
                {"stats_conv_location_stride", f.stats_conv_location_stride},
                {"stats_conv_max_locations", f.stats_conv_max_locations},
                {"stats_interval_updates", f.stats_interval_updates},

@@ -337,23 +337,32 @@ TEST(KfacFactors, ConvLayersWithManyLocationsRaiseTheirStride) {
   EXPECT_EQ(statistics_location_stride({LayerKind::kFullyConnected, 3137, 512, 1, "fc"}, defaults), 1);
 }
 
-// The rollout subset of stats_sample_fraction: fraction 1 is every sample (Rng untouched);
-// otherwise round(f * batch) distinct sorted indices, each included with frequency f.
+// The rollout subset: the whole batch is every sample (Rng untouched); otherwise `count`
+// distinct sorted indices, each included with frequency count / batch. The count is
+// round(f * batch), raised to min(stats_min_samples, batch).
 TEST(KfacStatisticsSamples, SubsetIsUniformAndFractionOneIsEverything) {
   Rng rng(12);
   std::vector<std::uint32_t> picked;
   const auto before = rng.state();
-  choose_statistics_samples(20, 1.0F, rng, picked);
+  choose_statistics_samples(20, 20, rng, picked);
   EXPECT_EQ(rng.state(), before);
   ASSERT_EQ(picked.size(), 20U);
   for (std::uint32_t i = 0; i < 20; ++i) EXPECT_EQ(picked[i], i);
   EXPECT_EQ(statistics_sample_count(640, 0.125F), 80);
   EXPECT_EQ(statistics_sample_count(20, 0.125F), 3);  // round(2.5) away from zero
   EXPECT_EQ(statistics_sample_count(3, 0.01F), 1);    // at least one
+  EXPECT_EQ(statistics_sample_count(640, 0.0625F, 32), 40);
+  EXPECT_EQ(statistics_sample_count(160, 0.0625F, 32), 32);  // raised to the floor
+  EXPECT_EQ(statistics_sample_count(20, 0.0625F, 32), 20);   // a smaller rollout: all of it
+  EXPECT_EQ(statistics_sample_count(20, 0.0625F, 0), 1);     // a floor below 1 is 1
+  KfacConfig defaults;
+  EXPECT_EQ(statistics_sample_count(640, defaults), 40);
+  defaults.stats_min_samples = 0;
+  EXPECT_THROW(defaults.validate(), Error);
   std::vector<int> counts(20, 0);
   const int draws = 2000;
   for (int d = 0; d < draws; ++d) {
-    choose_statistics_samples(20, 0.25F, rng, picked);
+    choose_statistics_samples(20, 5, rng, picked);
     ASSERT_EQ(picked.size(), 5U);
     for (std::size_t i = 0; i < picked.size(); ++i) {
       ASSERT_LT(picked[i], 20U);
@@ -364,8 +373,9 @@ TEST(KfacStatisticsSamples, SubsetIsUniformAndFractionOneIsEverything) {
     }
   }
   for (const int c : counts) EXPECT_NEAR(c, draws / 4, 100);  // ~5 standard deviations
-  EXPECT_THROW(choose_statistics_samples(0, 0.5F, rng, picked), Error);
-  EXPECT_THROW(choose_statistics_samples(4, 0.0F, rng, picked), Error);
+  EXPECT_THROW(choose_statistics_samples(0, 1, rng, picked), Error);
+  EXPECT_THROW(choose_statistics_samples(4, 0, rng, picked), Error);
+  EXPECT_THROW(choose_statistics_samples(4, 5, rng, picked), Error);
 }
 
 // Factors from random example subsets, plain-averaged over many updates, converge to the factors
@@ -388,7 +398,7 @@ TEST(KfacStatisticsSamples, SubsampledFactorsConvergeToTheFullBatchOnes) {
   double first_error = 0.0;
   double quarter_error = 0.0;
   for (int u = 0; u < updates; ++u) {
-    choose_statistics_samples(batch, 0.125F, rng, picked);
+    choose_statistics_samples(batch, statistics_sample_count(batch, 0.125F), rng, picked);
     const auto n = static_cast<Eigen::Index>(picked.size());
     sa.resize(n, in);
     sg.resize(n, out);

@@ -41,12 +41,12 @@ Rollout random_rollout(const nn::NetworkLayout& layout, int steps, int envs, std
 // The pre-gather learner's Fisher pass, step by step: choose the subset with the Fisher Rng,
 // forward exactly those observations, sample the Fisher targets with the same Rng, backward
 // without parameter gradients, accumulate.
-int reference_statistics(const nn::Network& net, const Rollout& rollout, float fraction, Rng& rng,
+int reference_statistics(const nn::Network& net, const Rollout& rollout, const kfac::KfacConfig& config, Rng& rng,
                          kfac::KfacOptimizer& optimizer) {
   const nn::NetworkLayout& layout = net.layout();
   const int batch = rollout.samples();
   std::vector<std::uint32_t> pick;
-  kfac::choose_statistics_samples(batch, fraction, rng, pick);
+  kfac::choose_statistics_samples(batch, kfac::statistics_sample_count(batch, config), rng, pick);
   const int k = static_cast<int>(pick.size());
   std::vector<std::uint8_t> obs;
   for (const std::uint32_t i : pick) {
@@ -84,6 +84,7 @@ TEST(Learner, StatisticsSubsetIsGatheredFromTheRolloutForwardWithTheSameRngStrea
   config.expert_coef = 0.0F;
   config.expert_batch = 4;
   config.kfac.stats_sample_fraction = 0.25F;
+  config.kfac.stats_min_samples = 1;
   config.kfac.compute_threads = 1;  // cold_iterations stays 10: no preconditioner in 3 updates
   const std::uint64_t seed = 77;
 
@@ -101,8 +102,7 @@ TEST(Learner, StatisticsSubsetIsGatheredFromTheRolloutForwardWithTheSameRngStrea
     SCOPED_TRACE("update " + std::to_string(update));
     const Rollout rollout = random_rollout(reference.layout(), config.rollout_steps, config.num_envs, 100 + update);
     reference.set_params(learner.params());
-    const int expected =
-        reference_statistics(reference, rollout, config.kfac.stats_sample_fraction, reference_rng, reference_optimizer);
+    const int expected = reference_statistics(reference, rollout, config.kfac, reference_rng, reference_optimizer);
     const LearnerStats stats = learner.update(rollout, nullptr);
     ASSERT_EQ(stats.statistics_samples, expected);
     ASSERT_EQ(expected, 6);

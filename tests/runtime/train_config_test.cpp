@@ -55,6 +55,7 @@ TEST(TrainConfig, JsonRoundTripKeepsEveryField) {
   c.mode = TrainMode::kPipelined;
   c.kfac.kl_clip = 0.002F;
   c.kfac.stats_interval_updates = 2;
+  c.kfac.stats_min_samples = 7;
   c.kfac.low_rank_a_rank = 128;
   c.kfac.low_rank_oversampling = 16;
   c.kfac.low_rank_power_iterations = 2;
@@ -71,6 +72,7 @@ TEST(TrainConfig, JsonRoundTripKeepsEveryField) {
   EXPECT_EQ(back.mode, TrainMode::kPipelined);
   EXPECT_FLOAT_EQ(back.kfac.kl_clip, 0.002F);
   EXPECT_EQ(back.kfac.stats_interval_updates, 2);
+  EXPECT_EQ(back.kfac.stats_min_samples, 7);
   EXPECT_EQ(back.kfac.low_rank_a_rank, 128);
   EXPECT_EQ(back.kfac.low_rank_oversampling, 16);
   EXPECT_EQ(back.kfac.low_rank_power_iterations, 2);

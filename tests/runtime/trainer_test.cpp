@@ -48,6 +48,10 @@ TrainConfig small_config(const std::string& name, int updates) {
   c.kfac.cold_iterations = 2;
   c.kfac.refresh_interval_updates = 2;
   c.kfac.refresh_lag_updates = 1;
+  // 3 of the 20 samples in the statistics: the subset path and its Rng, which resumes must
+  // reproduce (the default floor of 32 would take the whole rollout).
+  c.kfac.stats_sample_fraction = 0.125F;
+  c.kfac.stats_min_samples = 1;
   c.log_interval_updates = 1;
   c.checkpoint_interval_updates = 1000;
   c.progress_bar = false;

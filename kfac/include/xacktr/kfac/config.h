@@ -132,9 +132,15 @@ struct KfacConfig {
   //
   // Fraction of the rollout's examples that go through the sampled-Fisher pass and into the
   // statistics (drawn without replacement by the caller, see choose_statistics_samples). 1 = the
-  // whole rollout (Baselines). Default 0.125: 80 of the paper's 640 samples per update, still
-  // 8,000 examples per averaging window (more than the fc layer's 3,137 inputs).
-  float stats_sample_fraction = 0.125F;
+  // whole rollout (Baselines). Default 0.0625: 40 of the paper's 640 samples per update, still
+  // 4,000 examples per averaging window (more than the fc layer's 3,137 inputs); learning runs
+  // with 0.0625, 0.125 and 1 are compared in docs/kfac.md.
+  float stats_sample_fraction = 0.0625F;
+  // At least this many examples per statistics batch (all of a smaller rollout): the estimate's
+  // noise is set by the count, not the fraction, and a tiny rollout (20 samples in the tests)
+  // would otherwise give 1 per update. Default 32: below the paper batch's 40, so it only
+  // raises rollouts under 512 samples.
+  int stats_min_samples = 32;
   // Conv layers only: the A factor is estimated from every stride-th patch row (rows offset,
   // offset + stride, ... with offset = statistics batches so far mod stride), scaled by the rows
   // actually used; G keeps every location (it is cheap). 1 = every location. Default 4: the conv
@@ -173,8 +179,10 @@ struct KfacConfig {
 };
 
 // Number of examples a batch of `batch` contributes to the statistics: round(fraction * batch),
-// at least 1 and at most batch.
-[[nodiscard]] int statistics_sample_count(int batch, float fraction);
+// at least min(min_samples, batch), at least 1 and at most batch.
+[[nodiscard]] int statistics_sample_count(int batch, float fraction, int min_samples = 1);
+// The same with the config's stats_sample_fraction and stats_min_samples.
+[[nodiscard]] int statistics_sample_count(int batch, const KfacConfig& config);
 
 // The A-side row stride of a layer's statistics: 1 for fully connected layers, else
 // max(stats_conv_location_stride, ceil(spatial_locations / stats_conv_max_locations)).

@@ -32,12 +32,11 @@ void sample_fisher_output_gradients(std::span<const float> logits, std::span<con
                                     const SampledFisherConfig& config, Rng& rng, std::span<float> d_logits,
                                     std::span<float> d_values);
 
-// The rollout samples whose sampled-Fisher statistics are accumulated this update
-// (KfacConfig::stats_sample_fraction): statistics_sample_count(batch, fraction) distinct indices
-// in [0, batch), a uniform subset without replacement (the first entries of a partial
-// Fisher-Yates shuffle, one rng.uniform_below per picked sample), sorted ascending. With
-// fraction 1 it is 0..batch-1 and the Rng is not used. Throws kInvalidArgument if batch < 1 or
-// the fraction is not in (0, 1].
-void choose_statistics_samples(int batch, float fraction, Rng& rng, std::vector<std::uint32_t>& out);
+// The rollout samples whose sampled-Fisher statistics are accumulated this update: `count`
+// (statistics_sample_count(batch, config)) distinct indices in [0, batch), a uniform subset
+// without replacement (the first entries of a partial Fisher-Yates shuffle, one
+// rng.uniform_below per picked sample), sorted ascending. With count == batch it is 0..batch-1
+// and the Rng is not used. Throws kInvalidArgument unless 1 <= count <= batch.
+void choose_statistics_samples(int batch, int count, Rng& rng, std::vector<std::uint32_t>& out);
 
 }  // namespace xacktr::kfac
