@@ -40,7 +40,6 @@
 #include "xacktr/runtime/rollout.h"
 #include "xacktr/runtime/train_config.h"
 
-using xacktr::Rng;
 using namespace xacktr::kfac;
 
 // kfac_bench_accuracy.cpp and kfac_bench_layers.cpp.
@@ -64,7 +63,8 @@ Rollout random_rollout(xacktr::Rng& rng, int steps, int envs, std::size_t obs_by
   r.allocate(steps, envs, obs_bytes);
   for (int t = 0; t < steps; ++t) {
     for (int e = 0; e < envs; ++e) {
-      const std::size_t i = static_cast<std::size_t>(t * envs + e);
+      const std::size_t i =
+          (static_cast<std::size_t>(t) * static_cast<std::size_t>(envs)) + static_cast<std::size_t>(e);
       const auto base = static_cast<std::uint32_t>(40 + 5 * e);
       for (std::size_t b = 0; b < obs_bytes; ++b) {
         r.obs[i * obs_bytes + b] = static_cast<std::uint8_t>(base + rng.uniform_below(120));
@@ -180,6 +180,7 @@ double mean_of(const std::vector<UpdateSeconds>& v, double UpdateSeconds::*field
 
 double median_of(const std::vector<UpdateSeconds>& v, double UpdateSeconds::*field) {
   std::vector<double> x;
+  x.reserve(v.size());
   for (const auto& u : v) x.push_back(u.*field);
   return median(x);
 }

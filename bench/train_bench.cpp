@@ -477,7 +477,7 @@ int run(int argc, char** argv) {
     }
   }
   std::printf("\nB. Trainer::run(), %d updates (%lld frames) per run, %d run(s) per configuration, interleaved:\n",
-              o.updates, static_cast<long long>(o.updates * base.frames_per_update()), o.runs);
+              o.updates, static_cast<long long>(o.updates) * static_cast<long long>(base.frames_per_update()), o.runs);
   std::fflush(stdout);
   for (int r = 0; r < o.runs; ++r) {
     for (Case& c : cases) c.runs.push_back(run_trainer(o, base, sampler, c.expert, c.mode));
