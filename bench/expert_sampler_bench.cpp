@@ -131,9 +131,9 @@ int main(int argc, char** argv) {
       double mean = 0;
       for (const double x : v) mean += x;
       mean /= static_cast<double>(v.size());
-      std::printf("  %s: mean %.3f ms, median %.3f ms, p99 %.3f ms\n", what, mean, v[v.size() / 2],
-                  v[v.size() * 99 / 100]);
-      return v[v.size() / 2];
+      const double med = xacktr::bench::median(v);
+      std::printf("  %s: mean %.3f ms, median %.3f ms, p99 %.3f ms\n", what, mean, med, v[v.size() * 99 / 100]);
+      return med;
     };
     std::printf("minibatch of %zu observations (%zu planes decoded) over %d batches (checksum %llu):\n", batch,
                 batch * static_cast<std::size_t>(sampler.observation_spec().channels), batches,

@@ -52,8 +52,7 @@ double seconds_per_call(Fn&& fn, double seconds) {
     for (int i = 0; i < per_block; ++i) fn();
     times.push_back(std::chrono::duration<double>(Clock::now() - start).count() / per_block);
   }
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
+  return xacktr::bench::median(std::move(times));
 }
 
 Options parse(int argc, char** argv) {

@@ -168,12 +168,7 @@ RoundResults best_of_rounds(const Options& o, RowsOf rows_of) {
   return r;
 }
 
-inline double median_of(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using xacktr::bench::median;
 
 // Prints the rows group by group: best and median over the rounds, the spread (min..max), the
 // CPU share of the best round, and the ratio of the best (and of the median) to the group's
@@ -197,16 +192,16 @@ inline void print(const RoundResults& r, const char* unit) {
       if (r.best[j].group != group || !r.best[j].note.empty()) continue;
       if (r.best[j].reference) {
         ref_best = r.best[j].value;
-        ref_median = median_of(r.values[j]);
+        ref_median = median(r.values[j]);
         break;
       }
       if (!r.best[j].ours && r.best[j].value > ref_best) {
         ref_best = r.best[j].value;
-        ref_median = median_of(r.values[j]);
+        ref_median = median(r.values[j]);
       }
     }
     const auto [lo, hi] = std::minmax_element(r.values[i].begin(), r.values[i].end());
-    const double med = median_of(r.values[i]);
+    const double med = median(r.values[i]);
     char spread[40];
     std::snprintf(spread, sizeof spread, "%.2f..%.2f", *lo, *hi);
     if (ref_best > 0) {

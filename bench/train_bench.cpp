@@ -17,7 +17,7 @@
 // run 2, ...); the table gives the median and the spread (min..max) of agent steps/s. Every run
 // trains --updates updates from scratch (a fresh Trainer, fresh temporary run folder).
 //
-//   train_bench [--env NAME] [--envs N] [--updates N] [--runs N] [--actor-threads N]
+//   train_bench [--config FILE] [--env NAME] [--envs N] [--updates N] [--runs N] [--actor-threads N]
 //               [--nn-threads N] [--expert FILE | --expert-episodes N] [--modes sync,pipelined]
 //               [--experts none,expert] [--limit-seconds S] [--no-limits] [--no-train]
 //
@@ -49,6 +49,7 @@
 #include "xacktr/expert/replay.h"
 #include "xacktr/expert/sampler.h"
 #include "xacktr/expert/solver.h"
+#include "xacktr/kfac/config.h"
 #include "xacktr/nn/architecture.h"
 #include "xacktr/nn/losses.h"
 #include "xacktr/nn/network.h"
@@ -452,9 +453,10 @@ int run(int argc, char** argv) {
   }
   std::printf(
       "train_bench: %s, %d envs x T=%d, paper net, frame skip %d, %d actor thread(s), %d nn threads, "
-      "K-FAC statistics on %.4g of the rollout; load average %.1f on %u hardware threads\n",
+      "K-FAC statistics on %d of the %d rollout samples; load average %.1f on %u hardware threads\n",
       o.env.c_str(), o.envs, base.rollout_steps, base.preprocess.frame_skip, o.actor_threads, o.nn_threads,
-      static_cast<double>(base.kfac.stats_sample_fraction), load1, std::thread::hardware_concurrency());
+      xacktr::kfac::statistics_sample_count(o.envs * base.rollout_steps, base.kfac), o.envs * base.rollout_steps, load1,
+      std::thread::hardware_concurrency());
 
   std::shared_ptr<const ex::ExpertSampler> sampler;
   if (o.with_expert) sampler = make_sampler(o, base);
@@ -502,7 +504,7 @@ int run(int argc, char** argv) {
     for (const RunResult& rr : c.runs) order.push_back(&rr);
     std::sort(order.begin(), order.end(),
               [](const RunResult* a, const RunResult* b) { return a->steps_per_second < b->steps_per_second; });
-    const RunResult& m = *order[order.size() / 2];
+    const RunResult& m = *order[order.size() / 2];  // a real run: the upper middle one for an even count
     const double w = std::max(1e-9, m.t.wall);
     auto pct = [w](double s) { return 100.0 * s / w; };
     char acting[80];
