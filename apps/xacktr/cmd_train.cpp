@@ -4,6 +4,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 #include "commands.h"
@@ -47,9 +48,21 @@ extern "C" void handle_stop_signal(int /*signal*/) {
   if (g_trainer != nullptr) g_trainer->stop();
 }
 
+// The configuration before the flags: --config if given; when resuming without it, the run's own
+// <out>/config.json (written when the run started), so that a resume continues with the run's
+// settings even if this build's defaults differ; otherwise the defaults.
+runtime::TrainConfig base_config(const TrainArgs& a) {
+  if (!a.config_file.empty()) return runtime::load_train_config(a.config_file);
+  if (!a.resume) return {};
+  const std::filesystem::path out = a.out.empty() ? runtime::TrainConfig{}.out_dir : std::filesystem::path(a.out);
+  const std::filesystem::path run_config = out / "config.json";
+  if (!std::filesystem::exists(run_config)) return {};
+  log_info("resuming with the run's configuration " + run_config.string() + " (flags override it)");
+  return runtime::load_train_config(run_config);
+}
+
 void run_train(const TrainArgs& a) {
-  runtime::TrainConfig config;
-  if (!a.config_file.empty()) config = runtime::load_train_config(a.config_file);
+  runtime::TrainConfig config = base_config(a);
   if (!a.env.empty()) config.env = a.env;
   if (!a.expert.empty()) config.expert_path = a.expert;
   if (!a.frames.empty()) config.total_frames = parse_frames(a.frames);
@@ -188,7 +201,8 @@ void add_train_command(CLI::App& app) {
                   "written before it is matched are lost)")
       ->check(CLI::Range(0.0, 3600.0));
   cmd->add_flag("--no-dds", a->no_dds, "Do not publish metrics over DDS");
-  cmd->add_flag("--resume", a->resume, "Continue from <out>/checkpoint.xckpt");
+  cmd->add_flag("--resume", a->resume,
+                "Continue from <out>/checkpoint.xckpt, with <out>/config.json's settings unless --config is given");
   cmd->callback([a] { run_train(*a); });
 }
 

@@ -31,6 +31,14 @@ expect_rc 0 "expert replay verifies" "$xacktr" expert replay "$work/e.xexp"
 expect_rc 0 "train" "$xacktr" train --env maze:my-way-home-very-sparse --expert "$work/e.xexp" --envs 2 \
   --frames 320 --out "$work/run" --no-dds --expert-advantage simple
 expect_rc 0 "eval" "$xacktr" eval "$work/run" --episodes 1
+# --resume takes the run's own settings (2 envs, the simple expert advantage) from its
+# config.json: with the defaults (32 envs) the checkpoint would not match.
+expect_rc 0 "resume with the run's configuration" "$xacktr" train --out "$work/run" --resume --frames 640 --no-dds
+if grep -q "2 envs x 20 steps, 640 frames" "$work/out.txt" && grep -q "done: 4 updates, 640 frames" "$work/out.txt"; then
+  echo "ok: resume continued the 2-env run to 640 frames"; passes=$((passes + 1))
+else
+  echo "FAIL: resume did not continue the 2-env run"; cat "$work/out.txt"; failures=$((failures + 1))
+fi
 # The video holds one frame per agent step of episode 0: the AVI headers say so (avih
 # dwTotalFrames, strh dwLength) and the file holds that many JPEG images (start-of-image markers;
 # 0xFFD8 cannot occur inside JPEG entropy-coded data).
