@@ -340,7 +340,7 @@ TEST(KfacFactors, ConvLayersWithManyLocationsRaiseTheirStride) {
 // The rollout subset: the whole batch is every sample (Rng untouched); otherwise `count`
 // distinct sorted indices, each included with frequency count / batch. The count is
 // round(f * batch), raised to min(stats_min_samples, batch).
-TEST(KfacStatisticsSamples, SubsetIsUniformAndFractionOneIsEverything) {
+TEST(KfacStatisticsSamples, SubsetIsUniformAndTheWholeBatchIsEverything) {
   Rng rng(12);
   std::vector<std::uint32_t> picked;
   const auto before = rng.state();

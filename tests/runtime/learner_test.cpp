@@ -75,16 +75,18 @@ double relative_difference(const Eigen::MatrixXf& a, const Eigen::MatrixXf& b) {
   return static_cast<double>((a - b).norm()) / std::max(1e-30F, b.norm());
 }
 
-TEST(Learner, StatisticsSubsetIsGatheredFromTheRolloutForwardWithTheSameRngStream) {
+// The learner's statistics over 3 updates of a 24-sample rollout at fraction 0.25 against
+// reference_statistics: `expected_count` samples per update.
+void check_statistics_against_reference(int min_samples, int expected_count) {
   const nn::Architecture arch = small_arch();
   TrainConfig config;
   config.num_envs = 4;
-  config.rollout_steps = 6;  // 24 samples, 6 of them in the statistics
+  config.rollout_steps = 6;  // 24 samples
   config.nn_threads = 1;
   config.expert_coef = 0.0F;
   config.expert_batch = 4;
   config.kfac.stats_sample_fraction = 0.25F;
-  config.kfac.stats_min_samples = 1;
+  config.kfac.stats_min_samples = min_samples;
   config.kfac.compute_threads = 1;  // cold_iterations stays 10: no preconditioner in 3 updates
   const std::uint64_t seed = 77;
 
@@ -105,7 +107,7 @@ TEST(Learner, StatisticsSubsetIsGatheredFromTheRolloutForwardWithTheSameRngStrea
     const int expected = reference_statistics(reference, rollout, config.kfac, reference_rng, reference_optimizer);
     const LearnerStats stats = learner.update(rollout, nullptr);
     ASSERT_EQ(stats.statistics_samples, expected);
-    ASSERT_EQ(expected, 6);
+    ASSERT_EQ(expected, expected_count);
     for (std::size_t l = 0; l < reference.layout().num_layers(); ++l) {
       const auto& got = learner.optimizer().factors(static_cast<int>(l));
       const auto& want = reference_optimizer.factors(static_cast<int>(l));
@@ -116,6 +118,16 @@ TEST(Learner, StatisticsSubsetIsGatheredFromTheRolloutForwardWithTheSameRngStrea
       EXPECT_LE(relative_difference(got.g(), want.g()), 1e-5) << name;
     }
   }
+}
+
+TEST(Learner, StatisticsSubsetIsGatheredFromTheRolloutForwardWithTheSameRngStream) {
+  check_statistics_against_reference(1, 6);  // round(0.25 * 24)
+}
+
+// The default floor (stats_min_samples 32) takes all of a 24-sample rollout: the rollout's own
+// workspace, no subset draw, the Fisher targets still from the same Rng stream.
+TEST(Learner, SampleFloorTakesTheWholeSmallRolloutWithTheSameRngStream) {
+  check_statistics_against_reference(kfac::KfacConfig{}.stats_min_samples, 24);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "xacktr/core/error.h"
+#include "xacktr/kfac/config.h"
 
 namespace xacktr::runtime {
 namespace {
@@ -81,6 +82,19 @@ TEST(TrainConfig, JsonRoundTripKeepsEveryField) {
   EXPECT_EQ(back.preprocess.noop_max, 30);
   EXPECT_TRUE(back.clip_rewards);
   EXPECT_EQ(train_config_json(back), train_config_json(c));
+}
+
+// A config.json written before a key existed (session 6's runs have no stats_min_samples) loads
+// with that key's default and keeps every value it does hold.
+TEST(TrainConfig, OlderFileWithoutNewerKeysLoadsWithTheirDefaults) {
+  const auto path = write_temp(R"({"num_envs": 8, "kfac": {"stats_sample_fraction": 0.125, "damping": 0.02}})");
+  const TrainConfig c = load_train_config(path);
+  std::filesystem::remove(path);
+  EXPECT_EQ(c.num_envs, 8);
+  EXPECT_FLOAT_EQ(c.kfac.stats_sample_fraction, 0.125F);
+  EXPECT_FLOAT_EQ(c.kfac.damping, 0.02F);
+  EXPECT_EQ(c.kfac.stats_min_samples, kfac::KfacConfig{}.stats_min_samples);
+  EXPECT_EQ(kfac::statistics_sample_count(c.num_envs * c.rollout_steps, c.kfac), 32);  // 20 of 160, raised
 }
 
 TEST(TrainConfig, BadFilesAreRejectedWithTheFileAndTheProblem) {

@@ -138,8 +138,8 @@ struct KfacConfig {
   float stats_sample_fraction = 0.0625F;
   // At least this many examples per statistics batch (all of a smaller rollout): the estimate's
   // noise is set by the count, not the fraction, and a tiny rollout (20 samples in the tests)
-  // would otherwise give 1 per update. Default 32: below the paper batch's 40, so it only
-  // raises rollouts under 512 samples.
+  // would otherwise give 1 per update. Default 32: below the paper batch's 40, so at the
+  // default fraction it only raises rollouts under 504 samples.
   int stats_min_samples = 32;
   // Conv layers only: the A factor is estimated from every stride-th patch row (rows offset,
   // offset + stride, ... with offset = statistics batches so far mod stride), scaled by the rows

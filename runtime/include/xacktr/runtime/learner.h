@@ -5,9 +5,10 @@
 // Per update, on the learner's own network and workspaces:
 //   1. forward(rollout obs), training mode
 //   2. only when the optimizer's statistics are due (kfac stats_interval_updates): a random
-//      subset of the rollout (kfac stats_sample_fraction, drawn with the Fisher Rng) has its
-//      forward results from step 1 gathered into a small workspace (Workspace::gather_examples, no
-//      second forward; the whole rollout's workspace when the fraction is 1), sampled-Fisher
+//      subset of the rollout (kfac::statistics_sample_count(batch, config.kfac) samples, drawn
+//      with the Fisher Rng) has its forward results from step 1 gathered into a small workspace
+//      (Workspace::gather_examples, no second forward; the whole rollout's workspace when the
+//      count is the whole batch), sampled-Fisher
 //      output gradients (kfac/sampled_fisher.h) -> backward without parameter gradients ->
 //      per-layer accumulate_statistics(layer_inputs, output_grads)
 //   3. n-step returns with bootstrap, A2C loss output gradients -> backward into grads
@@ -87,8 +88,8 @@ class Learner {
   std::vector<float> d_values_;
   std::vector<float> returns_;
   std::vector<float> advantages_;
-  // Statistics subset (stats_sample_fraction < 1): its workspace (gathered from rollout_ws_) and
-  // sample indices.
+  // Statistics subset (when fewer than the rollout's samples): its workspace (gathered from
+  // rollout_ws_) and sample indices.
   std::unique_ptr<nn::Workspace> stats_ws_;
   std::vector<std::uint32_t> stats_pick_;
 };
