@@ -27,13 +27,8 @@ void apply_object(const json& object, const std::string& where, Reader&& reader)
   if (!object.is_object())
     throw_invalid_argument(prefix + (where.empty() ? "the file" : "it") + " must be a JSON object");
   for (const auto& [key, value] : object.items()) {
-    if (!reader(key, value)) {
-      std::string message = prefix;
-      message += "unknown key '";
-      message += key;
-      message += "'";
-      throw_invalid_argument(message);
-    }
+    // NOLINTNEXTLINE(performance-inefficient-string-concatenation): built once, then thrown
+    if (!reader(key, value)) throw_invalid_argument(prefix + "unknown key '" + key + "'");
   }
 }
 
