@@ -30,6 +30,11 @@ inline double wall_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+// Wall seconds since `start` (steady_clock).
+inline double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 // The median (the mean of the two middle values for an even count); 0 for an empty vector.
 inline double median(std::vector<double> v) {
   if (v.empty()) return 0.0;

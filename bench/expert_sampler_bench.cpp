@@ -26,7 +26,7 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+using xacktr::bench::seconds_since;
 
 std::size_t rss_bytes() {
   std::ifstream statm("/proc/self/statm");

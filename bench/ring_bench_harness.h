@@ -62,9 +62,7 @@ inline double g_last_cpu_percent = 0.0;
 
 using xacktr::bench::thread_cpu_seconds;
 
-inline double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
+using xacktr::bench::seconds_since;
 
 // Runs produce() and consume() on two pinned threads started together; returns the wall time from
 // the start signal to both finishing.
