@@ -3,8 +3,9 @@
 //   A. machine limits (train_bench_limits.cpp), each stage alone on one thread (best of short
 //      batches over --limit-seconds): core env steps (emulation only, raw frames/s), the
 //      preprocessed env stack (frame skip 4, max-pool, grayscale, resize, stack: agent steps/s),
-//      the inference forward + sampling at batch = envs, and one learner update (A2C + K-FAC, with and without the expert minibatch),
-//      all as agent steps/s, so the report says which stage bounds the pipeline;
+//      the inference forward + sampling at batch = envs, and one learner update (A2C + K-FAC,
+//      with and without the expert minibatch), all as agent steps/s, so the report says which
+//      stage bounds the pipeline;
 //   B. the real Trainer on the very-sparse maze with the paper's net, --envs envs (32), T = 20,
 //      in synchronous and pipelined mode, without and with an expert source (an in-process maze
 //      expert dataset of --expert-episodes trajectories, or --expert FILE): agent steps/s,
