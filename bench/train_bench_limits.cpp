@@ -61,40 +61,30 @@ nn::Architecture trainer_architecture(const rt::TrainConfig& config, emu::FrameS
   return arch;
 }
 
+// Best steps/s of `env` under uniformly random actions (Rng(rng_seed)), in batches of `batch`
+// steps for about `seconds`, resetting with seeds 1, 2, ... at episode ends.
+double random_steps_per_second(emu::Env& env, std::uint64_t rng_seed, int batch, double seconds) {
+  const auto actions = static_cast<std::uint64_t>(env.spec().action_names.size());
+  xacktr::Rng rng(rng_seed);
+  std::uint64_t seed = 1;
+  env.reset(seed);
+  return best_rate(seconds, batch, [&] {
+    for (int i = 0; i < batch; ++i) {
+      const emu::StepResult r = env.step(static_cast<int>(rng.uniform_below(actions)));
+      g_sink = g_sink + env.frame().data[static_cast<std::size_t>(i) % 64];
+      if (r.terminal) env.reset(++seed);
+    }
+  });
+}
+
 }  // namespace
 
 Limits measure_limits(const rt::TrainConfig& base, int envs, double limit_seconds, const ex::ExpertSampler* sampler) {
   Limits l;
-  {  // core env alone: one step is one raw frame
-    auto env = emu::make_env(base.env);
-    const auto actions = static_cast<std::uint64_t>(env->spec().action_names.size());
-    xacktr::Rng rng(11);
-    std::uint64_t seed = 1;
-    env->reset(seed);
-    constexpr int kBatch = 400;
-    l.core_frames_per_second = best_rate(limit_seconds, kBatch, [&] {
-      for (int i = 0; i < kBatch; ++i) {
-        const emu::StepResult r = env->step(static_cast<int>(rng.uniform_below(actions)));
-        g_sink = g_sink + env->frame().data[static_cast<std::size_t>(i) % 64];
-        if (r.terminal) env->reset(++seed);
-      }
-    });
-  }
-  {  // preprocessed stack: one step is one agent step (frame_skip raw frames)
-    auto env = emu::make_preprocessed(emu::make_env(base.env), base.preprocess);
-    const auto actions = static_cast<std::uint64_t>(env->spec().action_names.size());
-    xacktr::Rng rng(12);
-    std::uint64_t seed = 1;
-    env->reset(seed);
-    constexpr int kBatch = 100;
-    l.env_steps_per_second = best_rate(limit_seconds, kBatch, [&] {
-      for (int i = 0; i < kBatch; ++i) {
-        const emu::StepResult r = env->step(static_cast<int>(rng.uniform_below(actions)));
-        g_sink = g_sink + env->frame().data[static_cast<std::size_t>(i) % 64];
-        if (r.terminal) env->reset(++seed);
-      }
-    });
-  }
+  // Core env alone: one step is one raw frame. Preprocessed stack: one agent step (frame_skip raw frames).
+  l.core_frames_per_second = random_steps_per_second(*emu::make_env(base.env), 11, 400, limit_seconds);
+  l.env_steps_per_second = random_steps_per_second(*emu::make_preprocessed(emu::make_env(base.env), base.preprocess),
+                                                   12, 100, limit_seconds);
   emu::FrameSpec frame;
   const nn::Architecture arch = trainer_architecture(base, frame);
   nn::Network net(arch);
