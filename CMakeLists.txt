@@ -28,19 +28,18 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # OpenMP-parallel GEMMs on its own team).
 add_compile_definitions(EIGEN_DONT_PARALLELIZE)
 # Optional, for the K-FAC refreshes' eigendecompositions (docs/kfac.md, "Eigendecompositions"):
-# LAPACK's ssyevd from Debian's serial OpenBLAS (libopenblas-serial-dev), found by its CMake
-# package in its own directory only. The generic liblapack / libopenblas names follow the Debian
-# alternatives, which may select netlib's reference LAPACK (3x slower than Eigen's solver here) or
-# a threaded OpenBLAS. Without it the refreshes use Eigen's SelfAdjointEigenSolver.
-option(XACKTR_USE_OPENBLAS "K-FAC eigendecompositions through the serial OpenBLAS's LAPACK when it is installed" ON)
-if(XACKTR_USE_OPENBLAS)
-  find_package(OpenBLAS CONFIG QUIET PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial/cmake/openblas
-               NO_DEFAULT_PATH)
+# the generic liblapack.so.3, the one the Debian alternatives select (as OpenCV's, so one LAPACK and
+# one OpenBLAS per process whichever alternative is active). kfac picks at run time: LAPACK's ssyevd
+# when an OpenBLAS answers, Eigen's solver otherwise (netlib's reference LAPACK is slower).
+option(XACKTR_USE_LAPACK "K-FAC eigendecompositions through the system LAPACK when it is an OpenBLAS" ON)
+if(XACKTR_USE_LAPACK)
+  set(BLA_VENDOR Generic)
+  find_package(LAPACK QUIET)
 endif()
-if(OpenBLAS_FOUND)
-  message(STATUS "xacktr: K-FAC eigendecompositions: LAPACK ssyevd from ${OpenBLAS_LIBRARIES}")
+if(LAPACK_FOUND)
+  message(STATUS "xacktr: K-FAC eigendecompositions: ssyevd from ${LAPACK_LIBRARIES} when an OpenBLAS answers it, else Eigen")
 else()
-  message(STATUS "xacktr: K-FAC eigendecompositions: Eigen (libopenblas-serial-dev not found)")
+  message(STATUS "xacktr: K-FAC eigendecompositions: Eigen (no LAPACK found)")
 endif()
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs highgui videoio)
 

@@ -1,5 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages xacktr needs, only when one is missing. Run as root.
+# --test: also what only the test suite uses (the other BLAS/LAPACK alternatives, so that
+# scripts/blas-alternatives-smoke.sh runs xacktr under each; OpenBLAS's pthread variant then becomes
+# the system's default libblas.so.3 / liblapack.so.3, as numpy or PyTorch would make it).
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
@@ -11,6 +14,9 @@ packages=(
   libcli11-dev nlohmann-json3-dev
   libreaderwriterqueue-dev libconcurrentqueue-dev libboost-dev
 )
+if [ "${1:-}" = --test ]; then
+  packages+=(libblas3 liblapack3 libopenblas0-pthread libblis4-serial)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -11,6 +11,7 @@
 #include "frames_option.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/log.h"
+#include "xacktr/kfac/preconditioner.h"
 #include "xacktr/metrics/exporter.h"
 #include "xacktr/nn/build_info.h"
 #include "xacktr/runtime/actor_pool.h"
@@ -83,6 +84,7 @@ void run_train(const TrainArgs& a) {
               config.expert_path.empty() ? "none" : config.expert_path.c_str(),
               std::string(nn::to_string(config.expert_advantage)).c_str(), config.out_dir.string().c_str());
   std::printf("nn kernels: %s\n", nn::simd_instruction_sets().c_str());
+  std::printf("K-FAC eigendecompositions: %s\n", kfac::eigendecomposition_backend().c_str());
   std::fflush(stdout);
   if (nn::native_build_would_be_faster()) {
     log_info(

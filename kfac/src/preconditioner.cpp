@@ -220,9 +220,7 @@ bool low_rank_damped_inverse(const Eigen::MatrixXf& a, float shift, const LowRan
   return w.allFinite() && d_inv.allFinite();
 }
 
-const char* eigendecomposition_backend() noexcept {
-  return detail::symmetric_eigen_uses_lapack() ? "LAPACK ssyevd (serial OpenBLAS)" : "Eigen SelfAdjointEigenSolver";
-}
+const std::string& eigendecomposition_backend() { return detail::eigen_solver_choice().description; }
 
 float trace_norm_ratio(const Eigen::MatrixXf& a, const Eigen::MatrixXf& g) {
   const double ta = trace_mean(a);

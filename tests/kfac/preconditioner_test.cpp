@@ -191,7 +191,7 @@ TEST(KfacPreconditioners, LayersWithEqualAFactorsShareTheirEigenbasisWithIdentic
   EXPECT_FALSE(set.layers[2].q_a == set.layers[0].q_a);
 }
 
-// The build's eigendecomposition (LAPACK ssyevd when the serial OpenBLAS was found, else Eigen's
+// The process's eigendecomposition (LAPACK ssyevd when an OpenBLAS answers it, else Eigen's
 // solver) on a 300-wide covariance with a wide spectrum and a zero block: eigenvalues as Eigen's
 // solver in double gives them, orthonormal eigenvectors, A = Q diag(e) Q^T, also run from two
 // threads at once (the LAPACK calls are serialised; runs under ThreadSanitizer).

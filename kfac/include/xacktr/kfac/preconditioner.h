@@ -60,9 +60,10 @@ struct LayerPreconditioner {
   void load(ByteReader& in, int dim_a, int dim_g, float g_tolerance);
 };
 
-// The solver of the refreshes' symmetric eigendecompositions in this build: "LAPACK ssyevd
-// (serial OpenBLAS)" or "Eigen SelfAdjointEigenSolver" (docs/kfac.md, "Eigendecompositions").
-[[nodiscard]] const char* eigendecomposition_backend() noexcept;
+// The solver of the refreshes' symmetric eigendecompositions in this process, chosen at run time
+// from the LAPACK the Debian alternatives selected: "LAPACK ssyevd (<OpenBLAS config>, <file>)" or
+// "Eigen SelfAdjointEigenSolver (<why>)" (docs/kfac.md, "Eigendecompositions").
+[[nodiscard]] const std::string& eigendecomposition_backend();
 
 // pi = sqrt((tr A / dim A) / (tr G / dim G)), 1 when either trace is not positive and finite.
 [[nodiscard]] float trace_norm_ratio(const Eigen::MatrixXf& a, const Eigen::MatrixXf& g);
