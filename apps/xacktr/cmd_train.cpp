@@ -1,6 +1,7 @@
 // xacktr train --env ENV [--expert FILE] [--frames N] --out DIR [--config FILE] [--resume]
 // Expert-augmented ACKTR; progress on stdout, logs and checkpoints in the run folder. SIGINT or
-// SIGTERM stops cleanly with a final checkpoint (resume with --resume).
+// SIGTERM stops cleanly with a final checkpoint and exit code 130 (resume with --resume); 0 only
+// when the run reached its frames.
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -148,9 +149,9 @@ void run_train(const TrainArgs& a) {
   std::signal(SIGTERM, SIG_DFL);
   g_trainer = nullptr;
   const auto t = trainer.time_breakdown();
-  std::printf("done: %lld updates, %lld frames, %lld episodes, return mean %.3f median %.3f, %.0f frames/s\n",
-              static_cast<long long>(p.update), static_cast<long long>(p.frames), static_cast<long long>(p.episodes),
-              p.mean_return, p.median_return, p.frames_per_second);
+  std::printf("%s: %lld updates, %lld frames, %lld episodes, return mean %.3f median %.3f, %.0f frames/s\n",
+              p.interrupted ? "stopped" : "done", static_cast<long long>(p.update), static_cast<long long>(p.frames),
+              static_cast<long long>(p.episodes), p.mean_return, p.median_return, p.frames_per_second);
   const double other = t.wall - t.acting - t.inference - t.waiting;
   std::printf("time: wall %.1f s\n", t.wall);
   std::string per_thread;
@@ -170,6 +171,12 @@ void run_train(const TrainArgs& a) {
   if (!a.plot.empty()) {
     runtime::plot_run(config.out_dir, a.plot);
     std::printf("plot: %s\n", a.plot.c_str());
+  }
+  if (p.interrupted) {
+    std::printf("interrupted before %s frames: continue with xacktr train --out %s --resume\n",
+                std::to_string(config.total_frames).c_str(), config.out_dir.string().c_str());
+    std::fflush(stdout);
+    throw CLI::RuntimeError(static_cast<int>(ExitCode::kInterrupted));  // main() exits with it
   }
 }
 

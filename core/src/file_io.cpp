@@ -1,9 +1,11 @@
 #include "xacktr/core/file_io.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 
@@ -53,7 +55,7 @@ void write_file_atomic(const std::filesystem::path& path, std::span<const std::u
       ::close(fd);
       ::unlink(tmp.c_str());
       errno = saved;
-      throw_errno(tmp, "write failed");
+      throw_errno(path, "write failed (the previous file, if any, is unchanged)");
     }
     written += static_cast<std::size_t>(n);
   }
@@ -61,7 +63,7 @@ void write_file_atomic(const std::filesystem::path& path, std::span<const std::u
     const int saved = errno;
     ::unlink(tmp.c_str());
     errno = saved;
-    throw_errno(tmp, "flush failed");
+    throw_errno(path, "flush failed (the previous file, if any, is unchanged)");
   }
   if (::rename(tmp.c_str(), path.c_str()) != 0) {
     const int saved = errno;
@@ -76,6 +78,34 @@ void write_file_atomic(const std::filesystem::path& path, std::span<const std::u
     (void)::fsync(dir_fd);
     ::close(dir_fd);
   }
+}
+
+namespace {
+
+// The pid of a write_file_atomic temp file name ("checkpoint.xckpt.tmp.4242" -> 4242), 0 if none.
+pid_t temp_file_pid(const std::string& name) {
+  const auto at = name.rfind(".tmp.");
+  if (at == std::string::npos || at + 5 >= name.size()) return 0;
+  const std::string digits = name.substr(at + 5);
+  if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9) return 0;
+  return static_cast<pid_t>(std::strtol(digits.c_str(), nullptr, 10));
+}
+
+}  // namespace
+
+std::uintmax_t remove_stale_temp_files(const std::filesystem::path& dir) {
+  std::error_code ec;
+  std::uintmax_t freed = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    if (!entry.is_regular_file(ec)) continue;
+    const pid_t pid = temp_file_pid(entry.path().filename().string());
+    if (pid <= 0 || pid == ::getpid() || ::kill(pid, 0) == 0 || errno != ESRCH) continue;
+    const std::uintmax_t size = entry.file_size(ec);
+    if (!std::filesystem::remove(entry.path(), ec) || ec)
+      throw_io(entry.path().string(), "cannot remove stale temp file");
+    freed += size;
+  }
+  return freed;
 }
 
 }  // namespace xacktr

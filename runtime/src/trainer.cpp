@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 #include <deque>
+#include <exception>
 #include <string>
 #include <thread>
 
@@ -63,6 +64,12 @@ nn::Architecture run_architecture(const emu::Env& probe, const TrainConfig& conf
   arch.in_width = frame.width;
   arch.fc_units = config.fc_units;
   return arch;
+}
+
+// What a failed run leaves behind, for its last message.
+std::string kept_checkpoint(std::int64_t checkpointed_update) {
+  return checkpointed_update >= 0 ? "the checkpoint of update " + std::to_string(checkpointed_update) + " is kept"
+                                  : "no checkpoint was written";
 }
 
 double busy_share(double busy_seconds, double interval_seconds) {
@@ -182,7 +189,7 @@ struct Trainer::Impl {
   }
 };
 
-Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(std::move(config)) {
+Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(std::move(config)), resuming_(resume) {
   config_.validate();
   const auto probe = make_agent_env(hooks, config_, 0);
   const auto& frame = probe->spec().frame;
@@ -273,12 +280,16 @@ TrainProgress Trainer::run() {
   const std::int64_t per_update = config_.frames_per_update();
   const std::int64_t total_updates = (config_.total_frames + per_update - 1) / per_update;
   std::filesystem::create_directories(config_.out_dir);
+  if (const std::uintmax_t freed = remove_stale_temp_files(config_.out_dir); freed > 0) {
+    log_info("removed " + std::to_string(freed) + " bytes of temp files left in " + config_.out_dir.string() +
+             " by killed runs");
+  }
   {
     const std::string json = train_config_json(config_);
     write_file_atomic(config_.out_dir / "config.json",
                       std::span(reinterpret_cast<const std::uint8_t*>(json.data()), json.size()));
   }
-  TrainingLog log(config_.out_dir);
+  TrainingLog log(config_.out_dir, m.book.update);
   const bool pipelined = config_.mode == TrainMode::kPipelined;
   const bool tty = config_.progress_bar && ::isatty(STDOUT_FILENO) != 0;
 
@@ -294,28 +305,40 @@ TrainProgress Trainer::run() {
   m.acting_seconds = 0;
   m.inference_seconds = 0;
 
+  // A failure on the learner thread (an exception from the update) is kept for run() to rethrow
+  // after the join; closing the rings and the channel wakes the inference thread wherever it waits.
+  std::exception_ptr learner_failure;
   std::thread learner_thread([&] {
-    int idx = 0;
-    auto idle_from = Clock::now();
-    while (full.pop(idx)) {
-      learner_idle += seconds_since(idle_from);
-      learner_clock.begin();
-      Rollout& r = m.rollouts[static_cast<std::size_t>(idx)];
-      // The learner's parameters are version r.index now (it has applied updates 0..index-1).
-      const auto version = static_cast<std::uint64_t>(r.index);
-      const std::uint32_t lag = version > r.policy_version ? static_cast<std::uint32_t>(version - r.policy_version) : 0;
-      const expert::ExpertBatch* batch = nullptr;
-      if (has_expert) {
-        m.hooks.expert_source->next(static_cast<std::size_t>(config_.expert_batch), m.book.expert_rng, m.expert_batch);
-        batch = &m.expert_batch;
+    try {
+      int idx = 0;
+      auto idle_from = Clock::now();
+      while (full.pop(idx)) {
+        learner_idle += seconds_since(idle_from);
+        learner_clock.begin();
+        Rollout& r = m.rollouts[static_cast<std::size_t>(idx)];
+        // The learner's parameters are version r.index now (it has applied updates 0..index-1).
+        const auto version = static_cast<std::uint64_t>(r.index);
+        const std::uint32_t lag =
+            version > r.policy_version ? static_cast<std::uint32_t>(version - r.policy_version) : 0;
+        const expert::ExpertBatch* batch = nullptr;
+        if (has_expert) {
+          m.hooks.expert_source->next(static_cast<std::size_t>(config_.expert_batch), m.book.expert_rng,
+                                      m.expert_batch);
+          batch = &m.expert_batch;
+        }
+        UpdateOutcome outcome{m.learner->update(r, batch), lag};
+        // Ended before the publication, so a report made after fetching this version counts all of it.
+        learner_clock.end();
+        m.channel->publish(m.learner->params(), version + 1);
+        (void)stats_ring.push(std::move(outcome));
+        (void)free_buffers.push(idx);
+        idle_from = Clock::now();
       }
-      UpdateOutcome outcome{m.learner->update(r, batch), lag};
-      // Ended before the publication, so a report made after fetching this version counts all of it.
-      learner_clock.end();
-      m.channel->publish(m.learner->params(), version + 1);
-      (void)stats_ring.push(std::move(outcome));
-      (void)free_buffers.push(idx);
-      idle_from = Clock::now();
+    } catch (...) {
+      learner_failure = std::current_exception();
+      stats_ring.close();
+      free_buffers.close();
+      m.channel->close();
     }
   });
 
@@ -422,48 +445,85 @@ TrainProgress Trainer::run() {
   // wakes the learner, which may take this thread's core before it could read the clock again,
   // and that time is the learner's (so the synchronous busy shares never overlap).
   auto wait_from = Clock::now();
-  while (pushed < total_updates && !stop_requested_.load(std::memory_order_relaxed)) {
-    // Policy version for rollout `pushed`: exactly `pushed` (synchronous) or at least pushed-1.
-    const std::int64_t need = pipelined ? std::max<std::int64_t>(0, pushed - 1) : pushed;
-    m.fetch_params(static_cast<std::uint64_t>(need));
-    if (pipelined) m.fetch_newest();
-    int idx = 0;
-    if (!free_buffers.pop(idx)) break;
-    waiting += seconds_since(wait_from);
-    // Every update before `need` is finished: log them.
-    drain_stats(need);
-    const bool boundary =
-        pushed > 0 && (pushed % config_.checkpoint_interval_updates == 0 ||
-                       (config_.eval_interval_updates > 0 && pushed % config_.eval_interval_updates == 0));
-    if (pipelined && boundary) {  // checkpoints and evaluations need the pipeline drained
-      wait_from = Clock::now();
-      m.fetch_params(static_cast<std::uint64_t>(pushed));
+  std::exception_ptr failure;    // the first exception of the loop below
+  bool between_rollouts = true;  // false while a rollout is half collected (the envs are mid-rollout)
+  std::int64_t checkpointed = resuming_ ? m.book.update : -1;  // update of the newest checkpoint on disk
+  try {
+    while (pushed < total_updates && !stop_requested_.load(std::memory_order_relaxed)) {
+      // Policy version for rollout `pushed`: exactly `pushed` (synchronous) or at least pushed-1.
+      const std::int64_t need = pipelined ? std::max<std::int64_t>(0, pushed - 1) : pushed;
+      m.fetch_params(static_cast<std::uint64_t>(need));
+      if (pipelined) m.fetch_newest();
+      int idx = 0;
+      if (!free_buffers.pop(idx)) break;
       waiting += seconds_since(wait_from);
-      drain_stats(pushed);
-    }
-    const bool at_checkpoint =
-        m.book.update > 0 && m.book.update % config_.checkpoint_interval_updates == 0 && m.book.update == pushed;
-    if (at_checkpoint) save_checkpoint();
-    if (config_.eval_interval_updates > 0 && m.book.update > 0 && m.book.update % config_.eval_interval_updates == 0 &&
-        m.book.update == pushed) {
-      run_evaluation();
-    }
+      // Every update before `need` is finished: log them.
+      drain_stats(need);
+      const bool boundary =
+          pushed > 0 && (pushed % config_.checkpoint_interval_updates == 0 ||
+                         (config_.eval_interval_updates > 0 && pushed % config_.eval_interval_updates == 0));
+      if (pipelined && boundary) {  // checkpoints and evaluations need the pipeline drained
+        wait_from = Clock::now();
+        m.fetch_params(static_cast<std::uint64_t>(pushed));
+        waiting += seconds_since(wait_from);
+        drain_stats(pushed);
+      }
+      const bool at_checkpoint =
+          m.book.update > 0 && m.book.update % config_.checkpoint_interval_updates == 0 && m.book.update == pushed;
+      if (at_checkpoint) {
+        save_checkpoint();
+        checkpointed = m.book.update;
+      }
+      if (config_.eval_interval_updates > 0 && m.book.update > 0 &&
+          m.book.update % config_.eval_interval_updates == 0 && m.book.update == pushed &&
+          m.book.update != log.last_eval_update()) {
+        run_evaluation();
+      }
 
-    Rollout& r = m.rollouts[static_cast<std::size_t>(idx)];
-    r.index = pushed;
-    r.policy_version = m.inference_version;
-    m.collect_rollout(r, step_actions);
-    wait_from = Clock::now();
-    (void)full.push(idx);
-    ++pushed;
+      Rollout& r = m.rollouts[static_cast<std::size_t>(idx)];
+      r.index = pushed;
+      r.policy_version = m.inference_version;
+      between_rollouts = false;
+      m.collect_rollout(r, step_actions);
+      wait_from = Clock::now();
+      (void)full.push(idx);
+      ++pushed;
+      between_rollouts = true;
+    }
+  } catch (...) {
+    failure = std::current_exception();
   }
   full.close();
   learner_thread.join();
   waiting += seconds_since(wait_from);
+  if (learner_failure) {
+    log_error("training stopped: the learner failed after update " + std::to_string(m.book.update) + " (" +
+              kept_checkpoint(checkpointed) + ")");
+    std::rethrow_exception(learner_failure);
+  }
+  if (failure) {
+    // The state is a consistent one between updates only if no rollout was half collected: then
+    // the updates done since the last checkpoint are saved (atomically: a failing write leaves the
+    // previous checkpoint as it was).
+    std::string kept = kept_checkpoint(checkpointed);
+    if (between_rollouts) {
+      try {
+        drain_stats(pushed);
+        save_checkpoint();
+        kept = "checkpoint written at update " + std::to_string(m.book.update);
+      } catch (const std::exception& e) {
+        log_error(std::string("could not write a checkpoint after the failure: ") + e.what());
+      }
+    }
+    if (tty) std::printf("\n");
+    log_error("training stopped by an error at update " + std::to_string(m.book.update) + " (" + kept + ")");
+    std::rethrow_exception(failure);
+  }
   drain_stats(pushed);
   if (tty) std::printf("\n");
-  if (config_.eval_interval_updates > 0) run_evaluation();
   save_checkpoint();
+  const bool interrupted = pushed < total_updates;
+  if (config_.eval_interval_updates > 0 && !interrupted && log.last_eval_update() != m.book.update) run_evaluation();
 
   breakdown_.wall = seconds_since(start);
   breakdown_.acting = m.acting_seconds;
@@ -478,9 +538,13 @@ TrainProgress Trainer::run() {
     breakdown_.emulation += breakdown_.actor_busy[t];
   }
   const Summary sum = summarize({m.book.recent_returns.begin(), m.book.recent_returns.end()});
-  return {m.book.update,   m.book.frames,
-          m.book.episodes, sum.mean,
-          sum.median,      static_cast<double>(m.book.frames - start_frames) / std::max(1e-9, breakdown_.wall)};
+  return {.update = m.book.update,
+          .frames = m.book.frames,
+          .episodes = m.book.episodes,
+          .mean_return = sum.mean,
+          .median_return = sum.median,
+          .frames_per_second = static_cast<double>(m.book.frames - start_frames) / std::max(1e-9, breakdown_.wall),
+          .interrupted = interrupted};
 }
 
 }  // namespace xacktr::runtime

@@ -12,6 +12,29 @@
 namespace xacktr::runtime {
 namespace {
 
+// Drops the rows of a log whose update (first column) is above `keep_through_update`, rewriting
+// the file atomically when any goes; a row whose update does not parse goes too. Returns the
+// largest update kept (-1 for none).
+std::int64_t truncate_log(const std::filesystem::path& path, std::int64_t keep_through_update) {
+  if (!std::filesystem::is_regular_file(path)) return -1;
+  std::istringstream in(read_text_file(path));
+  std::string kept, line;
+  std::int64_t last = -1;
+  bool dropped = false;
+  for (int n = 0; std::getline(in, line); ++n) {
+    long long update = 0;
+    const bool keep = n == 0 || (std::sscanf(line.c_str(), "%lld,", &update) == 1 && update <= keep_through_update);
+    if (!keep) {
+      dropped = true;
+      continue;
+    }
+    if (n > 0) last = std::max<std::int64_t>(last, update);
+    kept += line + '\n';
+  }
+  if (dropped) write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(kept.data()), kept.size()));
+  return last;
+}
+
 std::ofstream open_append(const std::filesystem::path& path, const std::string& header) {
   const bool fresh = !std::filesystem::exists(path) || std::filesystem::file_size(path) == 0;
   std::ofstream out(path, std::ios::app);
@@ -63,8 +86,10 @@ std::string progress_csv_header() {
 
 std::string eval_csv_header() { return "update,frames,episodes,mean_return,median_return"; }
 
-TrainingLog::TrainingLog(const std::filesystem::path& dir) : dir_(dir) {
+TrainingLog::TrainingLog(const std::filesystem::path& dir, std::int64_t keep_through_update) : dir_(dir) {
   std::filesystem::create_directories(dir);
+  (void)truncate_log(dir / "progress.csv", keep_through_update);
+  last_eval_update_ = truncate_log(dir / "eval.csv", keep_through_update);
   progress_ = open_append(dir / "progress.csv", progress_csv_header());
   eval_ = open_append(dir / "eval.csv", eval_csv_header());
 }
@@ -85,6 +110,7 @@ void TrainingLog::write(const EvalRow& r) {
                 static_cast<long long>(r.frames), r.episodes, r.mean_return, r.median_return);
   eval_ << line << '\n' << std::flush;
   if (!eval_) throw_io((dir_ / "eval.csv").string(), "write failed");
+  last_eval_update_ = r.update;
 }
 
 std::vector<ProgressRow> read_progress_csv(const std::filesystem::path& path) {

@@ -100,6 +100,40 @@ if [ "$watch_rc" -eq 130 ] && grep -q "$health_run.*update 3 params v3 lag max 0
 else
   echo "FAIL: metrics watch: exit $watch_rc"; tail -20 "$work/watch.txt"; failures=$((failures + 1))
 fi
+# SIGINT mid-run: "stopped: ...", a checkpoint and exit 130 (not 0, so a script can tell an
+# interrupted run from a finished one); --resume then finishes it with exit 0.
+printf '{"log_interval_updates": 1}\n' >"$work/log1.json"
+"$xacktr" train --config "$work/log1.json" --env maze:my-way-home-very-sparse --envs 2 --frames 1M \
+  --out "$work/int" --no-dds >"$work/int.txt" 2>&1 &
+int_pid=$!
+for _ in $(seq 1 600); do grep -q "update 2 frames" "$work/int.txt" && break; sleep 0.1; done
+kill -INT "$int_pid"
+wait "$int_pid"; int_rc=$?
+stopped=$(sed -n 's/^stopped: \([0-9]*\) updates.*/\1/p' "$work/int.txt")
+if [ "$int_rc" -eq 130 ] && [ -n "$stopped" ] && [ -f "$work/int/checkpoint.xckpt" ] && ! grep -q "^done:" "$work/int.txt"; then
+  echo "ok: SIGINT stops with exit 130 after $stopped updates"; passes=$((passes + 1))
+  expect_rc 0 "resume after SIGINT" "$xacktr" train --out "$work/int" --resume --frames $(((stopped + 1) * 160)) --no-dds
+  grep -q "^done: $((stopped + 1)) updates" "$work/out.txt" ||
+    { echo "FAIL: the resume did not finish update $((stopped + 1))"; cat "$work/out.txt"; failures=$((failures + 1)); }
+else
+  echo "FAIL: SIGINT: exit $int_rc, stopped after '$stopped' updates"; cat "$work/int.txt"; failures=$((failures + 1))
+fi
+# A disk that fills at the first periodic checkpoint (a 4 MiB tmpfs; the checkpoint is ~50 MB):
+# exit 4, a message naming the file, no temp file left. Needs root's mount; skipped without it.
+mkdir -p "$work/small"
+if mount -t tmpfs -o size=4m tmpfs "$work/small" 2>/dev/null; then
+  printf '{"checkpoint_interval_updates": 2}\n' >"$work/ckpt2.json"
+  expect_rc 4 "full disk at a periodic checkpoint" "$xacktr" train --config "$work/ckpt2.json" \
+    --env maze:my-way-home-very-sparse --envs 2 --frames 800 --out "$work/small/run" --no-dds
+  if grep -q "checkpoint.xckpt.*No space left on device" "$work/out.txt" && ! ls "$work/small/run" | grep -q '\.tmp\.'; then
+    echo "ok: the full-disk error names the checkpoint and leaves no temp file"; passes=$((passes + 1))
+  else
+    echo "FAIL: full disk: message or temp files"; cat "$work/out.txt"; ls -la "$work/small/run"; failures=$((failures + 1))
+  fi
+  umount "$work/small"
+else
+  echo "skip: full disk (cannot mount a tmpfs here)"
+fi
 head -c 100 "$work/run/checkpoint.xckpt" >"$work/run/truncated" && mv "$work/run/truncated" "$work/run/checkpoint.xckpt"
 expect_rc 3 "truncated checkpoint" "$xacktr" eval "$work/run" --episodes 1
 echo "$passes passed, $failures failed"

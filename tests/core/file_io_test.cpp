@@ -1,6 +1,11 @@
 #include "xacktr/core/file_io.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <string>
+#include <vector>
 
 #include "xacktr/core/error.h"
 
@@ -32,6 +37,32 @@ TEST(FileIo, MissingFileAndUnwritableDirectoryAreIoErrorsNamingThePath) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/x.bin"), std::string::npos);
   }
   EXPECT_THROW(write_file_atomic("/nonexistent/dir/x.bin", std::vector<std::uint8_t>{1}), Error);
+}
+
+// Temp files of killed writers go; a live process's, other names and the real files stay. A pid
+// above the kernel's pid_max can never be running.
+TEST(FileIo, StaleTempFilesOfDeadProcessesAreRemoved) {
+  const auto dir = std::filesystem::temp_directory_path() / ("xacktr_stale_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  long pid_max = 4194304;
+  if (std::ifstream in("/proc/sys/kernel/pid_max"); in) in >> pid_max;
+  const std::string dead = std::to_string(pid_max + 1);
+  const std::vector<std::uint8_t> bytes(1000, 7);
+  for (const std::string& name : std::vector<std::string>{"checkpoint.xckpt.tmp." + dead, "config.json.tmp." + dead,
+                                                          "checkpoint.xckpt.tmp." + std::to_string(::getpid()),
+                                                          "checkpoint.xckpt", "notes.tmp.abc", "x.tmp."}) {
+    std::ofstream(dir / name, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), 1000);
+  }
+  EXPECT_EQ(remove_stale_temp_files(dir), 2000U);
+  EXPECT_FALSE(std::filesystem::exists(dir / ("checkpoint.xckpt.tmp." + dead)));
+  EXPECT_FALSE(std::filesystem::exists(dir / ("config.json.tmp." + dead)));
+  EXPECT_TRUE(std::filesystem::exists(dir / ("checkpoint.xckpt.tmp." + std::to_string(::getpid()))));
+  EXPECT_TRUE(std::filesystem::exists(dir / "checkpoint.xckpt"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "notes.tmp.abc"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "x.tmp."));
+  EXPECT_EQ(remove_stale_temp_files(dir / "missing"), 0U);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -5,10 +5,11 @@
 
 #include <algorithm>
 #include <cstring>
+#include <fstream>
 #include <functional>
 
-#include "fake_env.h"
 #include "room_env.h"
+#include "trainer_fixtures.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
 #include "xacktr/core/format_header.h"
@@ -19,65 +20,6 @@
 
 namespace xacktr::runtime {
 namespace {
-
-// ThreadSanitizer slows the network math about 20x: fewer updates there (the threading is the same).
-#if defined(__SANITIZE_THREAD__)
-constexpr int kUpdates = 3;
-#else
-constexpr int kUpdates = 6;
-#endif
-
-std::filesystem::path temp_run(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("xacktr_train_" + name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  return dir;
-}
-
-// A small but complete configuration: the paper's network on 4x36x36 observations of a cheap env.
-TrainConfig small_config(const std::string& name, int updates) {
-  TrainConfig c;
-  c.env = "fake:pattern";
-  c.out_dir = temp_run(name);
-  c.num_envs = 4;
-  c.rollout_steps = 5;
-  c.preprocess.frame_skip = 2;
-  c.preprocess.width = 36;
-  c.preprocess.height = 36;
-  c.total_frames = static_cast<std::int64_t>(updates) * c.frames_per_update();
-  c.nn_threads = 1;
-  c.kfac.cold_iterations = 2;
-  c.kfac.refresh_interval_updates = 2;
-  c.kfac.refresh_lag_updates = 1;
-  // 3 of the 20 samples in the statistics: the subset path and its Rng, which resumes must
-  // reproduce (the default floor of 32 would take the whole rollout).
-  c.kfac.stats_sample_fraction = 0.125F;
-  c.kfac.stats_min_samples = 1;
-  c.log_interval_updates = 1;
-  c.checkpoint_interval_updates = 1000;
-  c.progress_bar = false;
-  c.expert_batch = 8;
-  c.fc_units = 32;
-  return c;
-}
-
-TrainerHooks fake_hooks(bool with_expert, int reward_action = 1) {
-  TrainerHooks hooks;
-  hooks.make_core_env = [reward_action](int i) {
-    return std::make_unique<testing::FakeEnv>(36, 36, 17 + 3 * i, 0, 4, reward_action);
-  };
-  if (with_expert) {
-    hooks.expert_source =
-        std::make_unique<SyntheticExpertSource>(emu::FrameSpec{36, 36, 4, emu::PixelLayout::kPlanar}, 4, 1000);
-  }
-  return hooks;
-}
-
-std::vector<float> train(TrainConfig c, bool with_expert, bool resume = false, int reward_action = 1) {
-  Trainer trainer(std::move(c), fake_hooks(with_expert, reward_action), resume);
-  (void)trainer.run();
-  const auto p = trainer.params();
-  return {p.begin(), p.end()};
-}
 
 void expect_sane_health(const std::vector<HealthReport>& reports, int actor_threads, std::uint32_t max_lag) {
   ASSERT_FALSE(reports.empty());
@@ -142,12 +84,15 @@ TEST(Trainer, ResumeFromCheckpointContinuesBitForBit) {
   auto first = small_config("resumed", kUpdates / 2);
   (void)train(first, true);
   ASSERT_TRUE(std::filesystem::exists(first.out_dir / "checkpoint.xckpt"));
+  // A killed run logs past its checkpoint: the resume drops those rows and logs each update once.
+  std::ofstream(first.out_dir / "progress.csv", std::ios::app) << kUpdates / 2 + 1 << ",0,0,0,0,0,0,0,0,0,0,0,0\n";
   auto second = small_config("resumed-second", kUpdates);
   second.out_dir = first.out_dir;
   const auto resumed = train(second, true, /*resume=*/true);
   EXPECT_TRUE(resumed == straight);
   const auto rows = read_progress_csv(second.out_dir / "progress.csv");
-  EXPECT_EQ(rows.back().update, kUpdates);
+  ASSERT_EQ(rows.size(), static_cast<std::size_t>(kUpdates));
+  for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i].update, static_cast<std::int64_t>(i) + 1);
   std::filesystem::remove_all(straight_config.out_dir);
   std::filesystem::remove_all(first.out_dir);
 }
@@ -295,7 +240,9 @@ TEST(Trainer, EvaluationOnChangedContentIsSkippedNotLogged) {
     };
     const auto out = c.out_dir;
     Trainer trainer(std::move(c), std::move(hooks));
-    EXPECT_EQ(trainer.run().update, 2);
+    const TrainProgress p = trainer.run();
+    EXPECT_EQ(p.update, 2);
+    EXPECT_FALSE(p.interrupted);
     // Without a change: after update 1 and at the end; with one: none, and the run still ends.
     const std::vector<EvalRow> rows = read_eval_csv(out / "eval.csv");
     EXPECT_EQ(rows.size(), changed ? 0U : 2U);
@@ -314,6 +261,7 @@ TEST(Trainer, StopEndsTheRunCleanlyWithACheckpoint) {
   Trainer trainer(c, std::move(hooks));
   self = &trainer;
   const TrainProgress p = trainer.run();
+  EXPECT_TRUE(p.interrupted);
   EXPECT_GE(p.update, 2);
   EXPECT_LT(p.update, 10);
   EXPECT_TRUE(std::filesystem::exists(c.out_dir / "checkpoint.xckpt"));

@@ -82,6 +82,34 @@ TEST(TrainingLog, RowsRoundTripAndAppendAcrossReopen) {
   std::filesystem::remove_all(dir);
 }
 
+// A resume from the checkpoint of update 3 drops the rows a killed run logged after it, so the
+// updates it trains again are not logged twice; a fresh run (0) starts both logs anew.
+TEST(TrainingLog, ReopeningDropsTheRowsAfterTheKeptUpdate) {
+  const auto dir = temp_dir("log-truncate");
+  {
+    TrainingLog log(dir);
+    EXPECT_EQ(log.last_eval_update(), -1);
+    for (int u = 1; u <= 5; ++u) log.write(ProgressRow{.update = u, .frames = u * 10});
+    log.write(EvalRow{.update = 2, .episodes = 1});
+    log.write(EvalRow{.update = 4, .episodes = 1});
+    EXPECT_EQ(log.last_eval_update(), 4);
+  }
+  {
+    TrainingLog log(dir, 3);
+    EXPECT_EQ(log.last_eval_update(), 2);
+    log.write(ProgressRow{.update = 4, .frames = 41});
+  }
+  const auto rows = read_progress_csv(dir / "progress.csv");
+  ASSERT_EQ(rows.size(), 4U);
+  for (std::size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i].update, static_cast<std::int64_t>(i) + 1);
+  EXPECT_EQ(rows.back().frames, 41);
+  ASSERT_EQ(read_eval_csv(dir / "eval.csv").size(), 1U);
+  { const TrainingLog fresh(dir, 0); }
+  EXPECT_TRUE(read_progress_csv(dir / "progress.csv").empty());
+  EXPECT_TRUE(read_eval_csv(dir / "eval.csv").empty());
+  std::filesystem::remove_all(dir);
+}
+
 TEST(TrainingLog, MalformedRowsNameFileAndLine) {
   const auto dir = temp_dir("badlog");
   {

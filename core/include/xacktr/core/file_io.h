@@ -19,4 +19,10 @@ namespace xacktr {
 // see either the old file or the complete new one, never a partial write. Throws Error(kIo).
 void write_file_atomic(const std::filesystem::path& path, std::span<const std::uint8_t> bytes);
 
+// Deletes the "<name>.tmp.<pid>" files that write_file_atomic leaves in `dir` when its process is
+// killed mid-write: those whose pid names no running process (a live pid, possibly reused, keeps
+// its file). Returns the number of bytes freed; a missing dir frees none. Throws Error(kIo) only
+// when a stale file cannot be removed.
+std::uintmax_t remove_stale_temp_files(const std::filesystem::path& dir);
+
 }  // namespace xacktr

@@ -38,6 +38,7 @@ struct TrainProgress {
   double mean_return = 0;  // last 100 training episodes
   double median_return = 0;
   double frames_per_second = 0;
+  bool interrupted = false;  // stop() ended the run before config.total_frames (resume continues it)
 };
 
 // Where the time went (seconds of wall time on each thread), for `xacktr train`'s summary and the
@@ -106,8 +107,12 @@ class Trainer {
   Trainer(const Trainer&) = delete;
   Trainer& operator=(const Trainer&) = delete;
 
-  // Trains until config.total_frames or stop(); writes the final checkpoint atomically either way.
-  // Returns the progress at the end.
+  // Trains until config.total_frames or stop(); writes the final checkpoint atomically either way,
+  // then (only when the run reached total_frames and evaluations are on) the final evaluation.
+  // Returns the progress at the end. A failure inside the run (an evaluation that throws, a
+  // checkpoint or log write that fails, an env or learner error) joins every thread, writes a
+  // checkpoint when the state is one between updates (never over the previous one with a damaged
+  // file: writes are atomic), logs what was kept and rethrows the error.
   TrainProgress run();
   // Request a clean stop (async-signal-safe).
   void stop() noexcept { stop_requested_.store(true, std::memory_order_relaxed); }
@@ -125,6 +130,7 @@ class Trainer {
   struct Impl;
   TrainConfig config_;
   std::unique_ptr<Impl> impl_;
+  bool resuming_ = false;  // constructed from a checkpoint (there is one on disk)
   std::atomic<bool> stop_requested_{false};
   TimeBreakdown breakdown_;
 };

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -41,13 +42,20 @@ struct EvalRow {
 
 class TrainingLog {
  public:
-  // Creates or appends to <dir>/progress.csv and <dir>/eval.csv. Error(kIo) on failure.
-  explicit TrainingLog(const std::filesystem::path& dir);
+  // Creates or appends to <dir>/progress.csv and <dir>/eval.csv, after dropping their rows of
+  // updates above keep_through_update (a run resumed from the checkpoint of update U writes the
+  // updates after U again; a fresh run passes 0). Error(kIo) on failure.
+  explicit TrainingLog(const std::filesystem::path& dir,
+                       std::int64_t keep_through_update = std::numeric_limits<std::int64_t>::max());
   void write(const ProgressRow& row);
   void write(const EvalRow& row);
+  // The update of the newest evaluation row (-1 when there is none), so that a resumed run does
+  // not evaluate the checkpoint's update a second time.
+  [[nodiscard]] std::int64_t last_eval_update() const noexcept { return last_eval_update_; }
 
  private:
   std::filesystem::path dir_;
+  std::int64_t last_eval_update_ = -1;
   std::ofstream progress_;
   std::ofstream eval_;
 };
