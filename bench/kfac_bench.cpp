@@ -147,7 +147,7 @@ UpdateSeconds kfac_update(Learner& learner, const Rollout& rollout, int& kfac_st
   s.statistics = p.statistics;
   s.backward = p.backward;
   s.step = p.step;
-  kfac_steps += stats.report.kind == xacktr::kfac::UpdateReport::Kind::kKfac ? 1 : 0;
+  kfac_steps += stats.report.kind == xacktr::runtime::StepReport::Kind::kPreconditioned ? 1 : 0;
   return s;
 }
 
@@ -239,14 +239,14 @@ int run_learner(int updates, int warmup, int block, int threads, const KfacConfi
 
   int ignored = 0;
   for (int u = 0; u < kfac_warmup; ++u) (void)kfac_update(learner, rollout, ignored);
-  learner.optimizer().finish_background_refresh();
+  learner.optimizer().finish_background_work();
   for (int u = 0; u < warmup; ++u) (void)sgd_learner.update(rollout);
 
   Side kf, sgd;
   auto kfac_block = [&] {
     timed_block(
         kf, block, [&] { return kfac_update(learner, rollout, kf.kfac_steps); },
-        [&] { learner.optimizer().finish_background_refresh(); });
+        [&] { learner.optimizer().finish_background_work(); });
   };
   auto sgd_block = [&] {
     timed_block(

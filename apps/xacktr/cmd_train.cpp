@@ -30,6 +30,7 @@ struct TrainArgs {
   std::string out;
   std::string mode;
   std::string advantage;
+  std::string optimizer;
   int envs = 0;
   int actor_threads = -1;
   std::uint64_t seed = 0;
@@ -73,6 +74,7 @@ void run_train(const TrainArgs& a) {
   if (a.actor_threads >= 0) config.actor_threads = a.actor_threads;
   if (a.seed_set) config.seed = a.seed;
   if (!a.advantage.empty()) config.expert_advantage = nn::parse_expert_advantage(a.advantage);
+  if (!a.optimizer.empty()) config.optimizer = runtime::parse_optimizer(a.optimizer);
   if (a.mode == "pipelined") config.mode = runtime::TrainMode::kPipelined;
   if (a.mode == "synchronous") config.mode = runtime::TrainMode::kSynchronous;
   if (a.expert_resets) config.expert_state_resets = true;
@@ -80,10 +82,11 @@ void run_train(const TrainArgs& a) {
   if (a.eval_interval >= 0) config.eval_interval_updates = a.eval_interval;
   config.validate();
 
-  std::printf("xacktr train: %s, %d envs x %d steps, %s frames, expert %s (%s), out %s\n", config.env.c_str(),
-              config.num_envs, config.rollout_steps, std::to_string(config.total_frames).c_str(),
+  std::printf("xacktr train: %s, %d envs x %d steps, %s frames, expert %s (%s), optimizer %s, out %s\n",
+              config.env.c_str(), config.num_envs, config.rollout_steps, std::to_string(config.total_frames).c_str(),
               config.expert_path.empty() ? "none" : config.expert_path.c_str(),
-              std::string(nn::to_string(config.expert_advantage)).c_str(), config.out_dir.string().c_str());
+              std::string(nn::to_string(config.expert_advantage)).c_str(), runtime::to_string(config.optimizer),
+              config.out_dir.string().c_str());
   std::printf("nn kernels: %s\n", nn::simd_instruction_sets().c_str());
   std::printf("K-FAC eigendecompositions: %s\n", kfac::eigendecomposition_backend().c_str());
   std::fflush(stdout);
@@ -198,6 +201,8 @@ void add_train_command(CLI::App& app) {
       ->check(CLI::IsMember({"synchronous", "pipelined"}));
   cmd->add_option("--expert-advantage", a->advantage, "reward | actor-critic | simple")
       ->check(CLI::IsMember({"reward", "actor-critic", "simple"}));
+  cmd->add_option("--optimizer", a->optimizer, "kfac (ACKTR, the paper), rmsprop (Baselines' A2C) or sgd")
+      ->check(CLI::IsMember({"kfac", "rmsprop", "sgd"}));
   cmd->add_flag("--expert-state-resets", a->expert_resets, "Start episodes in states the expert visited (paper 5.1)");
   cmd->add_flag("--clip-rewards", a->clip_rewards, "Learn from sign(reward), as Baselines does on Atari (cartridges)");
   cmd->add_option("--eval-interval", a->eval_interval, "Evaluate every N updates (0 = only at the end if set)")

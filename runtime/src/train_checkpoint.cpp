@@ -41,6 +41,7 @@ void save_run_state(const std::filesystem::path& path, const nn::Architecture& a
   ByteWriter w(out);
   w.put_string(arch.describe());
   w.put_array(learner.params());
+  w.put_string(to_string(learner.optimizer().kind()));
   learner.save_state(w);
   w.put(book.update);
   w.put(book.frames);
@@ -73,17 +74,24 @@ void save_run_state(const std::filesystem::path& path, const nn::Architecture& a
 void load_run_state(const std::filesystem::path& path, const nn::Architecture& arch, Learner& learner, ActorPool& pool,
                     RunBook& book) {
   const OpenedRun run = open_run(path, &arch);
-  if (run.version != kRunStateVersion) {
+  if (run.version < kOldestResumableVersion) {
     throw_bad_input(path.string(), "TRUN version " + std::to_string(run.version) +
                                        " (written before per-episode visit counts) cannot be resumed by this build, "
-                                       "which resumes version " +
+                                       "which resumes versions " +
+                                       std::to_string(kOldestResumableVersion) + ".." +
                                        std::to_string(kRunStateVersion) +
-                                       " only; start a new run (xacktr eval still reads its parameters)");
+                                       "; start a new run (xacktr eval still reads its parameters)");
   }
   ByteReader r(std::span(run.bytes).subspan(run.payload_offset, run.payload_size), path.string());
   if (r.get_string() != arch.describe()) r.fail("architecture differs from this run's");
   std::vector<float> params(learner.params().size());
   r.get_array(std::span(params), "parameters");
+  const std::string optimizer = run.version >= 3 ? r.get_string(64) : "kfac";
+  const std::string expected = to_string(learner.optimizer().kind());
+  if (optimizer != expected) {
+    r.fail("written by a run with optimizer '" + optimizer + "', and this run's config says '" + expected +
+           "' (resume with --optimizer " + optimizer + ")");
+  }
   learner.set_params(params);
   learner.load_state(r);
   RunBook loaded;

@@ -15,10 +15,11 @@
 
 namespace xacktr::runtime::detail {
 
-// Version 2 added the per-env visited rooms/cells (EpisodeRecord::cells_visited). Trainer resume
-// reads exactly this version; load_run_model (parameters only, which sit at the same place in
-// every version) reads 1..this.
-inline constexpr std::uint32_t kRunStateVersion = 2;
+// Version 2 added the per-env visited rooms/cells (EpisodeRecord::cells_visited), version 3 the
+// optimizer's name before its state (version 2 is K-FAC's). Trainer resume reads versions 2 and
+// 3; load_run_model (parameters only, which sit at the same place in every version) reads 1..this.
+inline constexpr std::uint32_t kRunStateVersion = 3;
+inline constexpr std::uint32_t kOldestResumableVersion = 2;
 inline constexpr std::uint32_t kOldestModelVersion = 1;
 inline constexpr std::size_t kReturnWindow = 100;
 

@@ -6,6 +6,26 @@
 #include "xacktr/core/file_io.h"
 
 namespace xacktr::runtime {
+
+const char* to_string(OptimizerKind kind) noexcept {
+  switch (kind) {
+    case OptimizerKind::kKfac:
+      return "kfac";
+    case OptimizerKind::kSgd:
+      return "sgd";
+    case OptimizerKind::kRmsprop:
+      return "rmsprop";
+  }
+  return "?";
+}
+
+OptimizerKind parse_optimizer(const std::string& text) {
+  for (const OptimizerKind k : {OptimizerKind::kKfac, OptimizerKind::kSgd, OptimizerKind::kRmsprop}) {
+    if (text == to_string(k)) return k;
+  }
+  throw_invalid_argument("optimizer must be 'kfac', 'sgd' or 'rmsprop', not '" + text + "'");
+}
+
 namespace {
 
 using nlohmann::json;
@@ -43,6 +63,7 @@ void TrainConfig::validate() const {
   require(num_envs >= 1 && num_envs <= 4096, "num_envs must be 1..4096");
   require(rollout_steps >= 1 && rollout_steps <= 1000, "rollout_steps must be 1..1000");
   require(gamma >= 0.0F && gamma <= 1.0F, "gamma must be in [0, 1]");
+  require(a2c_coef >= 0.0F, "a2c_coef must be >= 0");
   require(value_coef >= 0.0F, "value_coef must be >= 0");
   require(entropy_coef >= 0.0F, "entropy_coef must be >= 0");
   require(expert_coef >= 0.0F, "expert_coef must be >= 0");
@@ -57,6 +78,13 @@ void TrainConfig::validate() const {
   require(checkpoint_interval_updates >= 1, "checkpoint_interval_updates must be >= 1");
   require(eval_interval_updates >= 0, "eval_interval_updates must be >= 0");
   require(eval_episodes >= 1, "eval_episodes must be >= 1");
+  require(sgd.learning_rate > 0.0F, "sgd.learning_rate must be > 0");
+  require(sgd.momentum >= 0.0F && sgd.momentum < 1.0F, "sgd.momentum must be in [0, 1)");
+  require(sgd.max_grad_norm >= 0.0F, "sgd.max_grad_norm must be >= 0");
+  require(rmsprop.learning_rate > 0.0F, "rmsprop.learning_rate must be > 0");
+  require(rmsprop.alpha >= 0.0F && rmsprop.alpha < 1.0F, "rmsprop.alpha must be in [0, 1)");
+  require(rmsprop.epsilon > 0.0F, "rmsprop.epsilon must be > 0");
+  require(rmsprop.max_grad_norm >= 0.0F, "rmsprop.max_grad_norm must be >= 0");
   kfac.validate();
 }
 
@@ -88,6 +116,36 @@ TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) 
         c.gamma = v.get<float>();
       else if (k == "clip_rewards")
         c.clip_rewards = v.get<bool>();
+      else if (k == "a2c_coef")
+        c.a2c_coef = v.get<float>();
+      else if (k == "optimizer")
+        c.optimizer = parse_optimizer(v.get<std::string>());
+      else if (k == "sgd")
+        apply_object(v, "sgd", [&](const std::string& kk, const json& vv) {
+          if (kk == "learning_rate")
+            c.sgd.learning_rate = vv.get<float>();
+          else if (kk == "momentum")
+            c.sgd.momentum = vv.get<float>();
+          else if (kk == "max_grad_norm")
+            c.sgd.max_grad_norm = vv.get<float>();
+          else
+            return false;
+          return true;
+        });
+      else if (k == "rmsprop")
+        apply_object(v, "rmsprop", [&](const std::string& kk, const json& vv) {
+          if (kk == "learning_rate")
+            c.rmsprop.learning_rate = vv.get<float>();
+          else if (kk == "alpha")
+            c.rmsprop.alpha = vv.get<float>();
+          else if (kk == "epsilon")
+            c.rmsprop.epsilon = vv.get<float>();
+          else if (kk == "max_grad_norm")
+            c.rmsprop.max_grad_norm = vv.get<float>();
+          else
+            return false;
+          return true;
+        });
       else if (k == "value_coef")
         c.value_coef = v.get<float>();
       else if (k == "entropy_coef")
@@ -225,6 +283,7 @@ std::string train_config_json(const TrainConfig& c) {
   j["rollout_steps"] = c.rollout_steps;
   j["gamma"] = c.gamma;
   j["clip_rewards"] = c.clip_rewards;
+  j["a2c_coef"] = c.a2c_coef;
   j["value_coef"] = c.value_coef;
   j["entropy_coef"] = c.entropy_coef;
   j["expert_coef"] = c.expert_coef;
@@ -241,6 +300,13 @@ std::string train_config_json(const TrainConfig& c) {
   j["eval_interval_updates"] = c.eval_interval_updates;
   j["eval_episodes"] = c.eval_episodes;
   j["progress_bar"] = c.progress_bar;
+  j["optimizer"] = to_string(c.optimizer);
+  j["sgd"] = {
+      {"learning_rate", c.sgd.learning_rate}, {"momentum", c.sgd.momentum}, {"max_grad_norm", c.sgd.max_grad_norm}};
+  j["rmsprop"] = {{"learning_rate", c.rmsprop.learning_rate},
+                  {"alpha", c.rmsprop.alpha},
+                  {"epsilon", c.rmsprop.epsilon},
+                  {"max_grad_norm", c.rmsprop.max_grad_norm}};
   const auto& f = c.kfac;
   j["kfac"] = {{"learning_rate", f.learning_rate},
                {"momentum", f.momentum},

@@ -390,7 +390,7 @@ TrainProgress Trainer::run() {
       ++meter.lag_count;
       ++m.book.update;
       m.book.frames += per_update;
-      if (m.last_stats.report.kind == kfac::UpdateReport::Kind::kSkipped) {
+      if (m.last_stats.report.kind == StepReport::Kind::kSkipped) {
         log_warn("update " + std::to_string(m.book.update) + " skipped: " + m.last_stats.report.skip_reason);
       }
       if (m.book.update % config_.log_interval_updates != 0 && m.book.update != total_updates) continue;
@@ -407,7 +407,7 @@ TrainProgress Trainer::run() {
                       .value_loss = m.last_stats.value_loss,
                       .entropy = m.last_stats.entropy,
                       .expert_loss = m.last_stats.expert_loss,
-                      .kl_scale = m.last_stats.report.scale,
+                      .kl_scale = m.last_stats.report.step_scale,
                       .learning_rate = m.last_stats.report.learning_rate};
       log.write(row);
       if (m.hooks.on_progress) m.hooks.on_progress(row);

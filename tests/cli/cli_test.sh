@@ -100,6 +100,22 @@ if [ "$watch_rc" -eq 130 ] && grep -q "$health_run.*update 3 params v3 lag max 0
 else
   echo "FAIL: metrics watch: exit $watch_rc"; tail -20 "$work/watch.txt"; failures=$((failures + 1))
 fi
+# --optimizer sgd / rmsprop: a 4-update run and a 2-update run resumed to 4 write byte-identical
+# checkpoints (synchronous mode), and the resume takes the optimizer from the run's config.json.
+for optimizer in sgd rmsprop; do
+  "$xacktr" train --env maze:my-way-home-very-sparse --envs 2 --frames 640 --out "$work/$optimizer-straight" \
+    --no-dds --optimizer "$optimizer" >/dev/null 2>&1
+  "$xacktr" train --env maze:my-way-home-very-sparse --envs 2 --frames 320 --out "$work/$optimizer-resumed" \
+    --no-dds --optimizer "$optimizer" >/dev/null 2>&1
+  expect_rc 0 "resume an $optimizer run" "$xacktr" train --out "$work/$optimizer-resumed" --resume --frames 640 --no-dds
+  if grep -q "optimizer $optimizer," "$work/out.txt" &&
+    cmp -s "$work/$optimizer-straight/checkpoint.xckpt" "$work/$optimizer-resumed/checkpoint.xckpt"; then
+    echo "ok: $optimizer: checkpoint and resume bit for bit"; passes=$((passes + 1))
+  else
+    echo "FAIL: $optimizer: the resumed run's checkpoint differs from the straight run's"; cat "$work/out.txt"
+    failures=$((failures + 1))
+  fi
+done
 # SIGINT mid-run: "stopped: ...", a checkpoint and exit 130 (not 0, so a script can tell an
 # interrupted run from a finished one); --resume then finishes it with exit 0.
 printf '{"log_interval_updates": 1}\n' >"$work/log1.json"

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "xacktr/core/rng.h"
+#include "xacktr/kfac/kfac_optimizer.h"
 #include "xacktr/kfac/sampled_fisher.h"
 #include "xacktr/nn/network.h"
 
@@ -109,7 +110,7 @@ void check_statistics_against_reference(int min_samples, int expected_count) {
     ASSERT_EQ(stats.statistics_samples, expected);
     ASSERT_EQ(expected, expected_count);
     for (std::size_t l = 0; l < reference.layout().num_layers(); ++l) {
-      const auto& got = learner.optimizer().factors(static_cast<int>(l));
+      const auto& got = kfac_of(learner.optimizer())->factors(static_cast<int>(l));
       const auto& want = reference_optimizer.factors(static_cast<int>(l));
       const std::string& name = reference.layout().layer(l).name;
       ASSERT_EQ(got.batches(), want.batches()) << name;

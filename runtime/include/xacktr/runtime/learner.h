@@ -1,21 +1,24 @@
-// The learner's update (paper, Algorithm 1): from a rollout and an expert minibatch, the A2C
-// gradient plus lambda_expert times the expert gradient, preconditioned by K-FAC whose Fisher
-// statistics come from the rollout only (a sampled-Fisher backward pass).
+// The learner's update (paper, Algorithm 1): from a rollout and an expert minibatch, a2c_coef
+// times the A2C gradient plus lambda_expert times the expert gradient, turned into new parameters
+// by the run's Optimizer (optimizer.h; ACKTR: K-FAC, whose Fisher statistics come from the
+// rollout only, a sampled-Fisher backward pass).
 //
 // Per update, on the learner's own network and workspaces:
 //   1. forward(rollout obs), training mode
-//   2. only when the optimizer's statistics are due (kfac stats_interval_updates): a random
+//   2. Optimizer::observe_rollout. For K-FAC, only when its statistics are due (kfac
+//      stats_interval_updates): a random
 //      subset of the rollout (kfac::statistics_sample_count(batch, config.kfac) samples, drawn
 //      with the Fisher Rng) has its forward results from step 1 gathered into a small workspace
 //      (Workspace::gather_examples, no second forward; the whole rollout's workspace when the
 //      count is the whole batch), sampled-Fisher
 //      output gradients (kfac/sampled_fisher.h) -> backward without parameter gradients ->
 //      per-layer accumulate_statistics(layer_inputs, output_grads)
-//   3. n-step returns with bootstrap, A2C loss output gradients -> backward into grads
+//   3. n-step returns with bootstrap, A2C loss output gradients (scaled by a2c_coef; skipped at
+//      0) -> backward into grads
 //   4. forward(expert obs) -> expert loss output gradients (scaled by lambda) -> backward,
 //      accumulated into grads
-//   5. K-FAC step on every layer, in place on the network's column-major parameters and
-//      gradients (no copies); the new parameters are the network's params().
+//   5. Optimizer::step, in place on the network's parameters (K-FAC: per layer, on the
+//      column-major matrices, no copies); the new parameters are the network's params().
 // Threading: one thread (the learner thread) owns a Learner.
 #pragma once
 
@@ -27,8 +30,9 @@
 #include "xacktr/core/binary_io.h"
 #include "xacktr/core/rng.h"
 #include "xacktr/expert/sampler.h"
-#include "xacktr/kfac/kfac_optimizer.h"
+#include "xacktr/kfac/config.h"
 #include "xacktr/nn/network.h"
+#include "xacktr/runtime/optimizer.h"
 #include "xacktr/runtime/rollout.h"
 #include "xacktr/runtime/train_config.h"
 
@@ -41,7 +45,7 @@ struct LearnerPhaseSeconds {
   double statistics = 0;  // accumulate_statistics, all layers
   double backward = 0;    // returns, A2C loss and its backward
   double expert = 0;      // expert forward, loss and backward
-  double step = 0;        // K-FAC step (includes waiting for a scheduled refresh)
+  double step = 0;        // optimizer step (K-FAC: includes waiting for a scheduled refresh)
 };
 
 struct LearnerStats {
@@ -49,8 +53,8 @@ struct LearnerStats {
   double value_loss = 0;
   double entropy = 0;
   double expert_loss = 0;  // -(1/k) sum adv_expert log pi(a_expert | s_expert)
-  kfac::UpdateReport report;
-  int statistics_samples = 0;  // rollout samples that entered the statistics (0: not due)
+  StepReport report;
+  int statistics_samples = 0;  // rollout samples that entered the optimizer's statistics (0: none)
   LearnerPhaseSeconds seconds;
 };
 
@@ -65,33 +69,25 @@ class Learner {
 
   [[nodiscard]] std::span<const float> params() const noexcept { return network_.params(); }
   [[nodiscard]] const nn::Network& network() const noexcept { return network_; }
-  [[nodiscard]] kfac::KfacOptimizer& optimizer() noexcept { return *optimizer_; }
+  [[nodiscard]] Optimizer& optimizer() noexcept { return *optimizer_; }
+  [[nodiscard]] const Optimizer& optimizer() const noexcept { return *optimizer_; }
 
-  // Optimizer state and the Fisher-sampling Rng (parameters are saved by the checkpoint itself).
+  // The optimizer's state (parameters are saved by the checkpoint itself). load_state parses
+  // all of it before changing anything: a damaged blob leaves the learner unchanged.
   void save_state(ByteWriter& out) const;
   void load_state(ByteReader& in);
   void set_params(std::span<const float> params) { network_.set_params(params); }
 
  private:
-  // Steps 2 of the header comment; returns the number of samples used.
-  int accumulate_fisher_statistics(int batch, LearnerPhaseSeconds& seconds);
-  void fisher_pass(nn::Workspace& ws, int batch);
-
   TrainConfig config_;
   nn::Network network_;
-  std::unique_ptr<kfac::KfacOptimizer> optimizer_;
-  Rng fisher_rng_;
+  std::unique_ptr<Optimizer> optimizer_;
   nn::Workspace rollout_ws_;
   std::unique_ptr<nn::Workspace> expert_ws_;
   std::vector<float> grads_;
   std::vector<float> d_logits_;
   std::vector<float> d_values_;
   std::vector<float> returns_;
-  std::vector<float> advantages_;
-  // Statistics subset (when fewer than the rollout's samples): its workspace (gathered from
-  // rollout_ws_) and sample indices.
-  std::unique_ptr<nn::Workspace> stats_ws_;
-  std::vector<std::uint32_t> stats_pick_;
 };
 
 // The K-FAC layer shapes of a network layout, in layer order.

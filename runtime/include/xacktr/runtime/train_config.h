@@ -14,6 +14,25 @@ namespace xacktr::runtime {
 
 using ExpertAdvantage = nn::ExpertAdvantage;  // reward | actor-critic | simple (paper, Section 3)
 enum class TrainMode { kSynchronous, kPipelined };
+enum class OptimizerKind { kKfac, kSgd, kRmsprop };  // "kfac" | "sgd" | "rmsprop" (optimizer.h)
+[[nodiscard]] const char* to_string(OptimizerKind kind) noexcept;
+// Error(kInvalidArgument) naming the allowed values for anything else.
+[[nodiscard]] OptimizerKind parse_optimizer(const std::string& text);
+
+// Momentum SGD (not tuned for the paper's setting: an interface check and a baseline).
+struct SgdConfig {
+  float learning_rate = 0.001F;
+  float momentum = 0.9F;
+  float max_grad_norm = 0.5F;  // global L2 norm clip; 0 = none
+};
+// Baselines' A2C optimizer (a2c.py defaults): RMSprop lr 7e-4, alpha 0.99, epsilon 1e-5,
+// gradient-norm clip 0.5, constant learning rate.
+struct RmspropConfig {
+  float learning_rate = 7e-4F;
+  float alpha = 0.99F;
+  float epsilon = 1e-5F;
+  float max_grad_norm = 0.5F;  // global L2 norm clip; 0 = none
+};
 
 struct TrainConfig {
   std::string env = "maze:my-way-home-very-sparse";
@@ -29,6 +48,10 @@ struct TrainConfig {
   // rewards are 100..1000 points). Applies to rollout returns and expert returns alike; reported
   // episode returns stay in raw points.
   bool clip_rewards = false;
+  // Weight of the A2C term (policy gradient, value and entropy losses) in the update's gradient:
+  // 1 for ACKTR, 0 for behavioural cloning (the expert loss alone; the agent still acts, and
+  // K-FAC's statistics still come from its rollouts).
+  float a2c_coef = 1.0F;
   float value_coef = 0.5F;      // Baselines
   float entropy_coef = 0.001F;  // paper
   float expert_coef = 1.0F;     // lambda_expert, paper
@@ -40,9 +63,12 @@ struct TrainConfig {
   int fc_units = 512;  // width of the fully connected layer (paper: 512)
 
   TrainMode mode = TrainMode::kSynchronous;
-  int actor_threads = 1;             // emulator threads
-  int nn_threads = 2;                // OpenMP threads of the learner's network calls
-  kfac::KfacConfig kfac;             // lr 0.125 (paper), momentum 0.9, kl_clip 0.001, ...
+  int actor_threads = 1;                           // emulator threads
+  int nn_threads = 2;                              // OpenMP threads of the learner's network calls
+  OptimizerKind optimizer = OptimizerKind::kKfac;  // ACKTR (paper)
+  kfac::KfacConfig kfac;                           // lr 0.125 (paper), momentum 0.9, kl_clip 0.001, ...
+  SgdConfig sgd;
+  RmspropConfig rmsprop;
   emu::PreprocessConfig preprocess;  // frame skip 4, 84x84 gray, stack 4
 
   int log_interval_updates = 10;  // progress line + CSV row
