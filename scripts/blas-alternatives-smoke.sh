@@ -4,7 +4,9 @@
 # netlib's reference LAPACK) and that folder's libopenblas.so.0, it runs the K-FAC
 # eigendecomposition test and a 13-update training (the first K-FAC preconditioner is computed at
 # update 10), and checks which solver answered: LAPACK ssyevd under an OpenBLAS, Eigen's otherwise.
-# Needs root (update-alternatives); restores every alternative's previous setting on exit.
+# Needs root (update-alternatives); restores every alternative's previous setting on exit. The
+# switch is system-wide: a program started elsewhere on the machine meanwhile gets that BLAS
+# (an xacktr run resumed then is correct, but not bit-identical to one under the usual BLAS).
 #   scripts/blas-alternatives-smoke.sh BUILD_DIR     (e.g. build/release)
 set -euo pipefail
 build=$(cd "$1" && pwd)

@@ -15,5 +15,6 @@ void add_eval_command(CLI::App& app);
 void add_plot_command(CLI::App& app);
 void add_expert_command(CLI::App& app);
 void add_metrics_command(CLI::App& app);
+void add_experiment_command(CLI::App& app);
 
 }  // namespace xacktr::cli

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   xacktr::cli::add_plot_command(app);
   xacktr::cli::add_expert_command(app);
   xacktr::cli::add_metrics_command(app);
+  xacktr::cli::add_experiment_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

@@ -67,6 +67,8 @@ cv::Mat render_chart(const Chart& chart) {
       y_lo = std::min(y_lo, p.y);
       y_hi = std::max(y_hi, p.y);
     }
+    for (const double y : s.band_low) y_lo = std::min(y_lo, y);
+    for (const double y : s.band_high) y_hi = std::max(y_hi, y);
   }
   if (!std::isfinite(x_lo)) {
     x_lo = 0;
@@ -111,6 +113,15 @@ cv::Mat render_chart(const Chart& chart) {
   }
   cv::rectangle(img, plot, kAxis, 1);
 
+  for (const auto& s : chart.series) {
+    if (s.band_low.size() != s.points.size() || s.band_high.size() != s.points.size() || s.points.size() < 2) continue;
+    std::vector<cv::Point> band;
+    for (std::size_t i = 0; i < s.points.size(); ++i) band.push_back(to_px({s.points[i].x, s.band_high[i]}));
+    for (std::size_t i = s.points.size(); i-- > 0;) band.push_back(to_px({s.points[i].x, s.band_low[i]}));
+    cv::Mat layer = img.clone();
+    cv::fillPoly(layer, std::vector<std::vector<cv::Point>>{band}, s.color, cv::LINE_AA);
+    cv::addWeighted(layer, 0.2, img, 0.8, 0.0, img);
+  }
   for (const auto& s : chart.series) {
     if (s.markers) {
       for (const auto& p : s.points) cv::circle(img, to_px(p), 5, s.color, cv::FILLED, cv::LINE_AA);
@@ -166,7 +177,7 @@ void plot_run(const std::filesystem::path& run_dir, const std::filesystem::path&
   ChartSeries eval_mean{"evaluation mean", cv::Scalar(30, 30, 220), {}, true};
   ChartSeries eval_median{"evaluation median", cv::Scalar(160, 40, 160), {}, true};
   for (const auto& r : progress) {
-    if (r.episodes == 0) continue;
+    if (r.episodes < kMinEpisodesForCurve) continue;
     mean.points.emplace_back(static_cast<double>(r.frames), r.mean_return);
     median.points.emplace_back(static_cast<double>(r.frames), r.median_return);
   }

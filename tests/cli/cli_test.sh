@@ -116,6 +116,37 @@ for optimizer in sgd rmsprop; do
     failures=$((failures + 1))
   fi
 done
+# xacktr experiment: a 2 settings x 2 seeds x 2 updates grid, stopped by SIGINT after its first
+# run finished (exit 130), then run again: the finished run is skipped, the others resume or
+# start, and summary.md / summary.csv / curves.png cover all four.
+cat >"$work/grid.json" <<'SPEC'
+{"name": "tiny grid", "seeds": [1, 2],
+ "base": {"env": "maze:my-way-home-very-sparse", "num_envs": 2, "total_frames": 320,
+          "expert_advantage": "simple", "log_interval_updates": 1},
+ "dataset": {"env": "maze:my-way-home-very-sparse", "episodes": 2},
+ "settings": [{"name": "expert-acktr", "config": {}}, {"name": "acktr", "config": {"expert": ""}}],
+ "threshold": 0.5, "eval": {"episodes": 2, "seed": 777}}
+SPEC
+"$xacktr" experiment "$work/grid.json" --out "$work/grid" >"$work/grid1.txt" 2>&1 &
+grid_pid=$!
+for _ in $(seq 1 900); do grep -q "seed 1: finished" "$work/grid1.txt" && break; sleep 0.1; done
+kill -INT "$grid_pid"
+wait "$grid_pid"; grid_rc=$?
+expect_rc 0 "experiment resumes the grid" "$xacktr" experiment "$work/grid.json" --out "$work/grid"
+finished=$(awk -F, 'NR > 1 { n += $3 } END { print n + 0 }' "$work/grid/summary.csv" 2>/dev/null)
+if [ "$grid_rc" -eq 130 ] && grep -q "expert-acktr seed 1: finished before, skipped" "$work/out.txt" &&
+  [ "$finished" = 4 ] && [ -s "$work/grid/curves.png" ] && grep -q "| acktr | 2 of 2 |" "$work/grid/summary.md"; then
+  echo "ok: experiment: interrupted (exit 130), resumed, skipped the finished run, summarized 4 runs"
+  passes=$((passes + 1))
+else
+  echo "FAIL: experiment: first exit $grid_rc, $finished runs finished"; cat "$work/grid1.txt" "$work/out.txt"
+  failures=$((failures + 1))
+fi
+expect_rc 0 "experiment --summarize" "$xacktr" experiment "$work/grid" --summarize
+printf '{"name": "x", "seeds": [1], "settings": [{"name": "a"}], "sedes": 1}\n' >"$work/bad-grid.json"
+expect_rc 3 "experiment spec with an unknown key" "$xacktr" experiment "$work/bad-grid.json" --out "$work/grid-bad"
+grep -q "bad-grid.json: the spec: unknown key 'sedes'" "$work/out.txt" ||
+  { echo "FAIL: the bad spec's message"; cat "$work/out.txt"; failures=$((failures + 1)); }
 # SIGINT mid-run: "stopped: ...", a checkpoint and exit 130 (not 0, so a script can tell an
 # interrupted run from a finished one); --resume then finishes it with exit 0.
 printf '{"log_interval_updates": 1}\n' >"$work/log1.json"

@@ -145,6 +145,32 @@ TEST(Plot, NiceTicksCoverTheRangeWithRoundSteps) {
   EXPECT_DOUBLE_EQ(big[1], 1e6);
 }
 
+// Rows of fewer than kMinEpisodesForCurve episodes are not drawn: such a run's picture is the
+// picture of a run without rows (same folder name, so the same title).
+TEST(Plot, TrainingCurvesStartAtTenEpisodes) {
+  const auto parent = temp_dir("plot-episodes");
+  const auto few = parent / "a" / "run";
+  const auto none = parent / "b" / "run";
+  {
+    TrainingLog log(few);
+    for (int u = 1; u < kMinEpisodesForCurve; ++u) {
+      log.write(ProgressRow{.update = u, .frames = u * 2560, .episodes = u, .mean_return = 1.0, .median_return = 1.0});
+    }
+    const TrainingLog empty(none);
+  }
+  plot_run(few, parent / "few.png");
+  plot_run(none, parent / "none.png");
+  EXPECT_TRUE(read_file(parent / "few.png") == read_file(parent / "none.png"));
+  {
+    TrainingLog log(few);
+    log.write(ProgressRow{.update = 10, .frames = 25600, .episodes = 10, .mean_return = 1.0, .median_return = 1.0});
+    log.write(ProgressRow{.update = 11, .frames = 28160, .episodes = 11, .mean_return = 1.0, .median_return = 1.0});
+  }
+  plot_run(few, parent / "ten.png");
+  EXPECT_FALSE(read_file(parent / "ten.png") == read_file(parent / "none.png"));
+  std::filesystem::remove_all(parent);
+}
+
 TEST(Plot, RunPlotHasTheRightSizeAndDrawsTheCurves) {
   const auto dir = temp_dir("plot");
   {

@@ -1,6 +1,7 @@
 // Training-curve pictures drawn with OpenCV: a line chart with axes, ticks, labels and a legend.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <string>
@@ -13,6 +14,10 @@ struct ChartSeries {
   cv::Scalar color;                 // BGR
   std::vector<cv::Point2d> points;  // data coordinates, x ascending
   bool markers = false;             // draw points as markers instead of a line
+  // Optional band drawn translucent under the line: y from band_low[i] to band_high[i] at
+  // points[i].x (both empty, or both points.size()), e.g. the min-max over seeds.
+  std::vector<double> band_low;
+  std::vector<double> band_high;
 };
 
 struct Chart {
@@ -27,8 +32,13 @@ struct Chart {
 // Renders the chart (white background); empty series are listed in the legend but not drawn.
 [[nodiscard]] cv::Mat render_chart(const Chart& chart);
 
+// A training mean or median "of the last 100 episodes" is drawn only once this many episodes
+// have finished: before that it is one or two lucky episodes, not a curve.
+inline constexpr std::int64_t kMinEpisodesForCurve = 10;
+
 // Reads <run_dir>/progress.csv and eval.csv and draws return vs frames: training mean and
-// median (last 100 episodes) as lines, evaluation mean and median as markers. Writes PNG.
+// median (last 100 episodes, from kMinEpisodesForCurve episodes on) as lines, evaluation mean
+// and median as markers. Writes PNG.
 // Error(kBadInput/kIo) naming the file on a missing or malformed log.
 void plot_run(const std::filesystem::path& run_dir, const std::filesystem::path& out_png);
 

@@ -1,0 +1,199 @@
+// summarize_experiment: per setting, over its seeds, the final evaluations, the frames to the
+// first success and to the threshold, wall time and speed (summary.md, summary.csv), and the
+// training curves with their min-max band (curves.png).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+
+#include "xacktr/core/error.h"
+#include "xacktr/core/file_io.h"
+#include "xacktr/runtime/experiment.h"
+#include "xacktr/runtime/plot.h"
+#include "xacktr/runtime/training_log.h"
+
+namespace xacktr::runtime {
+namespace {
+
+struct RunSummary {
+  std::uint64_t seed = 0;
+  RunState state = RunState::kPending;
+  std::vector<ProgressRow> rows;
+  std::optional<FinalEvaluation> eval;
+  std::optional<std::int64_t> first_success_frames;  // first logged training mean above 0
+  std::optional<std::int64_t> threshold_frames;      // first logged training mean >= threshold
+  double wall_seconds = 0;                           // over every segment (resumes restart the clock)
+};
+
+RunSummary summarize_run(const ExperimentSpec& spec, const ExperimentRun& run) {
+  RunSummary s{.seed = run.seed, .state = run_state(run.dir)};
+  if (std::filesystem::exists(run.dir / "progress.csv")) s.rows = read_progress_csv(run.dir / "progress.csv");
+  if (s.state == RunState::kFinished) s.eval = read_final_evaluation(run.dir / "final_eval.json");
+  double segment_end = 0;
+  for (const auto& r : s.rows) {
+    if (r.seconds < segment_end) s.wall_seconds += segment_end;  // a resume restarted the clock
+    segment_end = r.seconds;
+    if (!s.first_success_frames && r.mean_return > 0.0) s.first_success_frames = r.frames;
+    if (!s.threshold_frames && spec.threshold && r.episodes >= kMinEpisodesForCurve &&
+        r.mean_return >= *spec.threshold) {
+      s.threshold_frames = r.frames;
+    }
+  }
+  s.wall_seconds += segment_end;
+  return s;
+}
+
+struct Range {
+  double mean = 0, lo = 0, hi = 0;
+  int n = 0;
+};
+Range range_of(const std::vector<double>& v) {
+  if (v.empty()) return {};
+  Range r{.lo = *std::min_element(v.begin(), v.end()), .hi = *std::max_element(v.begin(), v.end())};
+  for (const double x : v) r.mean += x / static_cast<double>(v.size());
+  r.n = static_cast<int>(v.size());
+  return r;
+}
+
+std::string frames_text(const std::optional<std::int64_t>& f) {
+  if (!f) return "not reached";
+  char buf[32];
+  const auto x = static_cast<double>(*f);
+  if (x >= 1e6) {
+    std::snprintf(buf, sizeof buf, "%.2fM", x / 1e6);
+  } else if (x >= 1e4) {
+    std::snprintf(buf, sizeof buf, "%.0fk", x / 1e3);
+  } else {
+    std::snprintf(buf, sizeof buf, "%.0f", x);
+  }
+  return buf;
+}
+
+// "median [min-max] (k of n)" of the reached frames, or "not reached (0 of n)".
+std::string reached_text(const std::vector<RunSummary>& runs, std::optional<std::int64_t> RunSummary::*field) {
+  std::vector<std::int64_t> got;
+  for (const auto& r : runs) {
+    if (r.*field) got.push_back(*(r.*field));
+  }
+  const std::string of = " (" + std::to_string(got.size()) + " of " + std::to_string(runs.size()) + ")";
+  if (got.empty()) return "not reached" + of;
+  std::sort(got.begin(), got.end());
+  return frames_text(got[got.size() / 2]) + " [" + frames_text(got.front()) + "–" + frames_text(got.back()) + "]" + of;
+}
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+void write_text(const std::filesystem::path& path, const std::string& text) {
+  write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+}
+
+// Per setting, the mean over seeds of the training mean return at each logged frame count every
+// seed has reached (with enough episodes), with the min-max over seeds as its band.
+ChartSeries curve_of(const std::string& name, const std::vector<RunSummary>& runs, cv::Scalar color) {
+  ChartSeries series{.name = name, .color = color};
+  std::map<std::int64_t, std::vector<double>> at;
+  for (const auto& r : runs) {
+    for (const auto& row : r.rows) {
+      if (row.episodes >= kMinEpisodesForCurve) at[row.frames].push_back(row.mean_return);
+    }
+  }
+  for (const auto& [frames, values] : at) {
+    if (values.size() != runs.size()) continue;
+    const Range v = range_of(values);
+    series.points.emplace_back(static_cast<double>(frames), v.mean);
+    series.band_low.push_back(v.lo);
+    series.band_high.push_back(v.hi);
+  }
+  return series;
+}
+
+}  // namespace
+
+void summarize_experiment(const ExperimentSpec& spec, const std::filesystem::path& out, const std::string& command) {
+  const auto runs = experiment_runs(spec, out);
+  std::map<std::string, std::vector<RunSummary>> by_setting;
+  for (const auto& run : runs) by_setting[run.setting].push_back(summarize_run(spec, run));
+
+  std::string csv =
+      "setting,runs,finished,eval_mean,eval_mean_min,eval_mean_max,eval_median,eval_median_min,eval_median_max,"
+      "first_success_frames_median,threshold_frames_median,wall_seconds_mean,frames_per_second_mean\n";
+  std::string md = "# " + spec.name + "\n\n```\n" + command + "\n```\n\n";
+  md += "Final evaluation: " + std::to_string(spec.eval_episodes) + " episodes per run, " +
+        (spec.eval_greedy ? "greedy" : "sampled") + " actions, on episode seeds derived from eval seed " +
+        std::to_string(spec.eval_seed) +
+        ", which no training episode used (training episodes derive theirs from the run seed). Frames to the first " +
+        "success and to the threshold: the first logged training mean of the last 100 episodes above 0" +
+        (spec.threshold ? " and at least " + num(*spec.threshold) + " (with at least 10 episodes)" : std::string()) +
+        ", median [min–max] over the seeds that reached it.\n\n";
+  md +=
+      "| setting | finished | eval mean [min–max] | eval median [min–max] | first success | threshold | wall (mean) | "
+      "frames/s |\n|---|---|---|---|---|---|---|---|\n";
+  Chart chart{.title = spec.name + ": training return (mean of last 100 episodes), mean over seeds, min-max band",
+              .x_label = "frames",
+              .y_label = "return"};
+  const std::vector<cv::Scalar> colors = {{200, 90, 20},  {30, 120, 220}, {40, 160, 40}, {60, 40, 200},
+                                          {150, 60, 150}, {20, 160, 170}, {90, 90, 90}};
+  for (std::size_t si = 0; si < spec.settings.size(); ++si) {
+    const std::string& name = spec.settings[si].name;
+    const auto& rs = by_setting[name];
+    std::vector<double> means, medians, walls, speeds;
+    int finished = 0;
+    for (const auto& r : rs) {
+      if (r.eval) {
+        ++finished;
+        means.push_back(r.eval->mean_return);
+        medians.push_back(r.eval->median_return);
+      }
+      if (!r.rows.empty() && r.wall_seconds > 0) {
+        walls.push_back(r.wall_seconds);
+        speeds.push_back(static_cast<double>(r.rows.back().frames) / r.wall_seconds);
+      }
+    }
+    const Range m = range_of(means), d = range_of(medians), w = range_of(walls), f = range_of(speeds);
+    csv += name + "," + std::to_string(rs.size()) + "," + std::to_string(finished) + "," + num(m.mean) + "," +
+           num(m.lo) + "," + num(m.hi) + "," + num(d.mean) + "," + num(d.lo) + "," + num(d.hi) + ",";
+    auto median_frames = [&](std::optional<std::int64_t> RunSummary::*field) {
+      std::vector<std::int64_t> got;
+      for (const auto& r : rs) {
+        if (r.*field) got.push_back(*(r.*field));
+      }
+      if (got.empty()) return std::string();
+      std::sort(got.begin(), got.end());
+      return std::to_string(got[got.size() / 2]);
+    };
+    csv += median_frames(&RunSummary::first_success_frames) + "," + median_frames(&RunSummary::threshold_frames) + "," +
+           num(w.mean) + "," + num(f.mean) + "\n";
+    const std::string eval_mean = finished > 0 ? num(m.mean) + " [" + num(m.lo) + "–" + num(m.hi) + "]" : "–";
+    const std::string eval_median = finished > 0 ? num(d.mean) + " [" + num(d.lo) + "–" + num(d.hi) + "]" : "–";
+    md += "| " + name + " | " + std::to_string(finished) + " of " + std::to_string(rs.size()) + " | " + eval_mean +
+          " | " + eval_median + " | " + reached_text(rs, &RunSummary::first_success_frames) + " | " +
+          (spec.threshold ? reached_text(rs, &RunSummary::threshold_frames) : std::string("–")) + " | " +
+          num(w.mean / 60.0) + " min | " + num(f.mean) + " |\n";
+    chart.series.push_back(curve_of(name, rs, colors[si % colors.size()]));
+  }
+  md +=
+      "\nPer run:\n\n| setting | seed | state | frames | eval mean | eval median | first success | threshold |\n"
+      "|---|---|---|---|---|---|---|---|\n";
+  for (const auto& s : spec.settings) {
+    for (const auto& r : by_setting[s.name]) {
+      const char* state = r.state == RunState::kFinished ? "finished" : r.rows.empty() ? "not started" : "unfinished";
+      md += "| " + s.name + " | " + std::to_string(r.seed) + " | " + state + " | " +
+            (r.rows.empty() ? "0" : frames_text(r.rows.back().frames)) + " | " +
+            (r.eval ? num(r.eval->mean_return) : "–") + " | " + (r.eval ? num(r.eval->median_return) : "–") + " | " +
+            frames_text(r.first_success_frames) + " | " +
+            (spec.threshold ? frames_text(r.threshold_frames) : std::string("–")) + " |\n";
+    }
+  }
+  write_text(out / "summary.csv", csv);
+  write_text(out / "summary.md", md);
+  if (!cv::imwrite((out / "curves.png").string(), render_chart(chart))) {
+    throw_io((out / "curves.png").string(), "cannot write PNG");
+  }
+}
+
+}  // namespace xacktr::runtime
