@@ -196,7 +196,9 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--out", a->out, "Run folder (logs, checkpoints)");
   cmd->add_option("--envs", a->envs, "Number of environments (paper: 32)")->check(CLI::Range(1, 4096));
   cmd->add_option("--actor-threads", a->actor_threads, "Emulator threads")->check(CLI::Range(0, 256));
-  cmd->add_option("--seed", a->seed, "Run seed")->each([a](const std::string&) { a->seed_set = true; });
+  cmd->add_option("--seed", a->seed, "Run seed (0..2^64-1)")
+      ->check(CLI::NonNegativeNumber)
+      ->each([a](const std::string&) { a->seed_set = true; });
   cmd->add_option("--mode", a->mode, "synchronous (reproducible) or pipelined (faster)")
       ->check(CLI::IsMember({"synchronous", "pipelined"}));
   cmd->add_option("--expert-advantage", a->advantage, "reward | actor-critic | simple")

@@ -1,6 +1,9 @@
 #include "xacktr/runtime/train_config.h"
 
+#include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <type_traits>
 
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
@@ -38,8 +41,41 @@ TrainMode parse_mode(const std::string& text) {
   throw_invalid_argument("mode must be 'synchronous' or 'pipelined', not '" + text + "'");
 }
 
+// Checked conversions of a JSON value: the right JSON type and in range of the field, else
+// Error(kInvalidArgument) saying what was found (nlohmann's get<int> wraps 4294967312 to 16 and
+// truncates 16.5 to 16).
+template <typename Int>
+Int get_integer(const json& v) {
+  const bool integral = v.is_number_integer();
+  if (!integral) throw_invalid_argument("must be an integer, got " + v.dump());
+  if (v.is_number_unsigned()) {
+    const auto u = v.get<std::uint64_t>();
+    if (u > static_cast<std::uint64_t>(std::numeric_limits<Int>::max())) {
+      throw_invalid_argument("out of range, got " + v.dump());
+    }
+    return static_cast<Int>(u);
+  }
+  const auto i = v.get<std::int64_t>();
+  if (std::is_unsigned_v<Int> && i < 0) throw_invalid_argument("must not be negative, got " + v.dump());
+  if (i < static_cast<std::int64_t>(std::numeric_limits<Int>::min()) ||
+      (!std::is_unsigned_v<Int> && i > static_cast<std::int64_t>(std::numeric_limits<Int>::max()))) {
+    throw_invalid_argument("out of range, got " + v.dump());
+  }
+  return static_cast<Int>(i);
+}
+
+template <typename Real>
+Real get_real(const json& v) {
+  if (!v.is_number()) throw_invalid_argument("must be a number, got " + v.dump());
+  const auto d = v.get<double>();
+  if (!std::isfinite(d) || std::abs(d) > static_cast<double>(std::numeric_limits<Real>::max())) {
+    throw_invalid_argument("out of range, got " + v.dump());
+  }
+  return static_cast<Real>(d);
+}
+
 // Applies one object's keys to fields, rejecting unknown ones. `reader(key, value)` returns false
-// for keys it does not know.
+// for keys it does not know; an error it throws gets the key's name in front.
 template <typename Reader>
 void apply_object(const json& object, const std::string& where, Reader&& reader) {
   // `where` names the object inside the file ("" for the top level); the caller adds the file name.
@@ -47,8 +83,16 @@ void apply_object(const json& object, const std::string& where, Reader&& reader)
   if (!object.is_object())
     throw_invalid_argument(prefix + (where.empty() ? "the file" : "it") + " must be a JSON object");
   for (const auto& [key, value] : object.items()) {
+    bool known = false;
+    try {
+      known = reader(key, value);
+    } catch (const Error& e) {
+      throw_invalid_argument(prefix + key + ": " + e.what());
+    } catch (const json::exception& e) {
+      throw_invalid_argument(prefix + key + ": wrong value type (" + e.what() + ")");
+    }
     // NOLINTNEXTLINE(performance-inefficient-string-concatenation): built once, then thrown
-    if (!reader(key, value)) throw_invalid_argument(prefix + "unknown key '" + key + "'");
+    if (!known) throw_invalid_argument(prefix + "unknown key '" + key + "'");
   }
 }
 
@@ -78,6 +122,15 @@ void TrainConfig::validate() const {
   require(checkpoint_interval_updates >= 1, "checkpoint_interval_updates must be >= 1");
   require(eval_interval_updates >= 0, "eval_interval_updates must be >= 0");
   require(eval_episodes >= 1, "eval_episodes must be >= 1");
+  const auto& p = preprocess;
+  require(p.frame_skip >= 1 && p.frame_skip <= 64, "preprocess.frame_skip must be 1..64");
+  require(p.sticky_action_prob >= 0.0 && p.sticky_action_prob < 1.0, "preprocess.sticky_action_prob must be in [0, 1)");
+  require(p.noop_max >= 0 && p.noop_max <= 100000, "preprocess.noop_max must be 0..100000");
+  require(p.max_episode_steps >= 0, "preprocess.max_episode_steps must be >= 0");
+  require(p.width >= 0 && p.width <= 4096 && p.height >= 0 && p.height <= 4096,
+          "preprocess.width and height must be 0..4096");
+  require((p.width == 0) == (p.height == 0), "preprocess.width and height must both be 0 (no resize) or both set");
+  require(p.frame_stack >= 1 && p.frame_stack <= 64, "preprocess.frame_stack must be 1..64");
   require(sgd.learning_rate > 0.0F, "sgd.learning_rate must be > 0");
   require(sgd.momentum >= 0.0F && sgd.momentum < 1.0F, "sgd.momentum must be in [0, 1)");
   require(sgd.max_grad_norm >= 0.0F, "sgd.max_grad_norm must be >= 0");
@@ -105,29 +158,29 @@ TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) 
       else if (k == "out")
         c.out_dir = v.get<std::string>();
       else if (k == "total_frames")
-        c.total_frames = v.get<std::int64_t>();
+        c.total_frames = get_integer<std::int64_t>(v);
       else if (k == "seed")
-        c.seed = v.get<std::uint64_t>();
+        c.seed = get_integer<std::uint64_t>(v);
       else if (k == "num_envs")
-        c.num_envs = v.get<int>();
+        c.num_envs = get_integer<int>(v);
       else if (k == "rollout_steps")
-        c.rollout_steps = v.get<int>();
+        c.rollout_steps = get_integer<int>(v);
       else if (k == "gamma")
-        c.gamma = v.get<float>();
+        c.gamma = get_real<float>(v);
       else if (k == "clip_rewards")
         c.clip_rewards = v.get<bool>();
       else if (k == "a2c_coef")
-        c.a2c_coef = v.get<float>();
+        c.a2c_coef = get_real<float>(v);
       else if (k == "optimizer")
         c.optimizer = parse_optimizer(v.get<std::string>());
       else if (k == "sgd")
         apply_object(v, "sgd", [&](const std::string& kk, const json& vv) {
           if (kk == "learning_rate")
-            c.sgd.learning_rate = vv.get<float>();
+            c.sgd.learning_rate = get_real<float>(vv);
           else if (kk == "momentum")
-            c.sgd.momentum = vv.get<float>();
+            c.sgd.momentum = get_real<float>(vv);
           else if (kk == "max_grad_norm")
-            c.sgd.max_grad_norm = vv.get<float>();
+            c.sgd.max_grad_norm = get_real<float>(vv);
           else
             return false;
           return true;
@@ -135,96 +188,96 @@ TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) 
       else if (k == "rmsprop")
         apply_object(v, "rmsprop", [&](const std::string& kk, const json& vv) {
           if (kk == "learning_rate")
-            c.rmsprop.learning_rate = vv.get<float>();
+            c.rmsprop.learning_rate = get_real<float>(vv);
           else if (kk == "alpha")
-            c.rmsprop.alpha = vv.get<float>();
+            c.rmsprop.alpha = get_real<float>(vv);
           else if (kk == "epsilon")
-            c.rmsprop.epsilon = vv.get<float>();
+            c.rmsprop.epsilon = get_real<float>(vv);
           else if (kk == "max_grad_norm")
-            c.rmsprop.max_grad_norm = vv.get<float>();
+            c.rmsprop.max_grad_norm = get_real<float>(vv);
           else
             return false;
           return true;
         });
       else if (k == "value_coef")
-        c.value_coef = v.get<float>();
+        c.value_coef = get_real<float>(v);
       else if (k == "entropy_coef")
-        c.entropy_coef = v.get<float>();
+        c.entropy_coef = get_real<float>(v);
       else if (k == "expert_coef")
-        c.expert_coef = v.get<float>();
+        c.expert_coef = get_real<float>(v);
       else if (k == "expert_batch")
-        c.expert_batch = v.get<int>();
+        c.expert_batch = get_integer<int>(v);
       else if (k == "expert_advantage")
         c.expert_advantage = nn::parse_expert_advantage(v.get<std::string>());
       else if (k == "expert_state_resets")
         c.expert_state_resets = v.get<bool>();
       else if (k == "expert_reset_probability")
-        c.expert_reset_probability = v.get<float>();
+        c.expert_reset_probability = get_real<float>(v);
       else if (k == "fc_units")
-        c.fc_units = v.get<int>();
+        c.fc_units = get_integer<int>(v);
       else if (k == "mode")
         c.mode = parse_mode(v.get<std::string>());
       else if (k == "actor_threads")
-        c.actor_threads = v.get<int>();
+        c.actor_threads = get_integer<int>(v);
       else if (k == "nn_threads")
-        c.nn_threads = v.get<int>();
+        c.nn_threads = get_integer<int>(v);
       else if (k == "log_interval_updates")
-        c.log_interval_updates = v.get<int>();
+        c.log_interval_updates = get_integer<int>(v);
       else if (k == "checkpoint_interval_updates")
-        c.checkpoint_interval_updates = v.get<int>();
+        c.checkpoint_interval_updates = get_integer<int>(v);
       else if (k == "eval_interval_updates")
-        c.eval_interval_updates = v.get<int>();
+        c.eval_interval_updates = get_integer<int>(v);
       else if (k == "eval_episodes")
-        c.eval_episodes = v.get<int>();
+        c.eval_episodes = get_integer<int>(v);
       else if (k == "progress_bar")
         c.progress_bar = v.get<bool>();
       else if (k == "kfac") {
         apply_object(v, "kfac", [&](const std::string& kk, const json& vv) {
           auto& f = c.kfac;
           if (kk == "learning_rate")
-            f.learning_rate = vv.get<float>();
+            f.learning_rate = get_real<float>(vv);
           else if (kk == "momentum")
-            f.momentum = vv.get<float>();
+            f.momentum = get_real<float>(vv);
           else if (kk == "kl_clip")
-            f.kl_clip = vv.get<float>();
+            f.kl_clip = get_real<float>(vv);
           else if (kk == "damping")
-            f.damping = vv.get<float>();
+            f.damping = get_real<float>(vv);
           else if (kk == "stats_decay")
-            f.stats_decay = vv.get<float>();
+            f.stats_decay = get_real<float>(vv);
           else if (kk == "cold_iterations")
-            f.cold_iterations = vv.get<int>();
+            f.cold_iterations = get_integer<int>(vv);
           else if (kk == "cold_max_grad_norm")
-            f.cold_max_grad_norm = vv.get<float>();
+            f.cold_max_grad_norm = get_real<float>(vv);
           else if (kk == "refresh_interval_updates")
-            f.refresh_interval_updates = vv.get<int>();
+            f.refresh_interval_updates = get_integer<int>(vv);
           else if (kk == "refresh_lag_updates")
-            f.refresh_lag_updates = vv.get<int>();
+            f.refresh_lag_updates = get_integer<int>(vv);
           else if (kk == "background_refresh")
             f.background_refresh = vv.get<bool>();
           else if (kk == "refresh_thread_nice")
-            f.refresh_thread_nice = vv.get<int>();
+            f.refresh_thread_nice = get_integer<int>(vv);
           else if (kk == "eigen_max_dim")
-            f.eigen_max_dim = vv.get<int>();
+            f.eigen_max_dim = get_integer<int>(vv);
           else if (kk == "lr_decay_updates")
-            f.lr_decay_updates = vv.get<std::int64_t>();
+            f.lr_decay_updates = get_integer<std::int64_t>(vv);
           else if (kk == "stats_sample_fraction")
-            f.stats_sample_fraction = vv.get<float>();
+            f.stats_sample_fraction = get_real<float>(vv);
           else if (kk == "stats_min_samples")
-            f.stats_min_samples = vv.get<int>();
+            f.stats_min_samples = get_integer<int>(vv);
           else if (kk == "stats_conv_location_stride")
-            f.stats_conv_location_stride = vv.get<int>();
+            f.stats_conv_location_stride = get_integer<int>(vv);
           else if (kk == "low_rank_g_tolerance")
-            f.low_rank_g_tolerance = vv.get<float>();
+            f.low_rank_g_tolerance = get_real<float>(vv);
           else if (kk == "stats_conv_max_locations")
-            f.stats_conv_max_locations = vv.get<int>();
+            f.stats_conv_max_locations = get_integer<int>(vv);
           else if (kk == "stats_interval_updates")
-            f.stats_interval_updates = vv.get<int>();
+            f.stats_interval_updates = get_integer<int>(vv);
           else if (kk == "low_rank_a_rank")
-            f.low_rank_a_rank = vv.get<int>();
+            f.low_rank_a_rank = get_integer<int>(vv);
           else if (kk == "low_rank_oversampling")
-            f.low_rank_oversampling = vv.get<int>();
+            f.low_rank_oversampling = get_integer<int>(vv);
           else if (kk == "low_rank_power_iterations")
-            f.low_rank_power_iterations = vv.get<int>();
+            f.low_rank_power_iterations = get_integer<int>(vv);
           else if (kk == "low_rank_warm_start")
             f.low_rank_warm_start = vv.get<bool>();
           else
@@ -235,23 +288,23 @@ TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) 
         apply_object(v, "preprocess", [&](const std::string& kk, const json& vv) {
           auto& p = c.preprocess;
           if (kk == "frame_skip")
-            p.frame_skip = vv.get<int>();
+            p.frame_skip = get_integer<int>(vv);
           else if (kk == "max_pool")
             p.max_pool = vv.get<bool>();
           else if (kk == "sticky_action_prob")
-            p.sticky_action_prob = vv.get<double>();
+            p.sticky_action_prob = get_real<double>(vv);
           else if (kk == "noop_max")
-            p.noop_max = vv.get<int>();
+            p.noop_max = get_integer<int>(vv);
           else if (kk == "episodic_life")
             p.episodic_life = vv.get<bool>();
           else if (kk == "max_episode_steps")
-            p.max_episode_steps = vv.get<int>();
+            p.max_episode_steps = get_integer<int>(vv);
           else if (kk == "width")
-            p.width = vv.get<int>();
+            p.width = get_integer<int>(vv);
           else if (kk == "height")
-            p.height = vv.get<int>();
+            p.height = get_integer<int>(vv);
           else if (kk == "frame_stack")
-            p.frame_stack = vv.get<int>();
+            p.frame_stack = get_integer<int>(vv);
           else if (kk == "mask_hud")
             p.mask_hud = vv.get<bool>();
           else

@@ -101,10 +101,26 @@ TEST(TrainConfig, BadFilesAreRejectedWithTheFileAndTheProblem) {
   EXPECT_NE(error_of("{ not json").find("not valid JSON"), std::string::npos);
   EXPECT_NE(error_of(R"({"num_envz": 3})").find("unknown key 'num_envz'"), std::string::npos);
   EXPECT_NE(error_of(R"({"kfac": {"lr": 1}})").find("kfac: unknown key 'lr'"), std::string::npos);
-  EXPECT_NE(error_of(R"({"num_envs": "many"})").find("wrong value type"), std::string::npos);
+  EXPECT_NE(error_of(R"({"num_envs": "many"})").find("num_envs: must be an integer, got \"many\""), std::string::npos);
   EXPECT_NE(error_of(R"({"num_envs": 0})").find("num_envs"), std::string::npos);
   EXPECT_NE(error_of(R"({"expert_advantage": "best"})").find("expert advantage"), std::string::npos);
   EXPECT_NE(error_of(R"([1, 2])").find("JSON object"), std::string::npos);
+}
+
+// Numbers are checked for their JSON type and the field's range, naming the key: nothing wraps,
+// truncates or overflows into a value that trains.
+TEST(TrainConfig, NumbersThatDoNotFitTheirFieldAreRejectedNamingTheKey) {
+  EXPECT_NE(error_of(R"({"num_envs": 4294967312})").find("num_envs: out of range, got 4294967312"), std::string::npos);
+  EXPECT_NE(error_of(R"({"num_envs": 16.5})").find("num_envs: must be an integer, got 16.5"), std::string::npos);
+  EXPECT_NE(error_of(R"({"seed": -1})").find("seed: must not be negative, got -1"), std::string::npos);
+  EXPECT_NE(error_of(R"({"gamma": 1e300})").find("gamma: out of range"), std::string::npos);
+  EXPECT_NE(error_of(R"({"kfac": {"damping": true}})").find("kfac: damping: must be a number"), std::string::npos);
+  EXPECT_NE(error_of(R"({"preprocess": {"frame_stack": 0}})").find("preprocess.frame_stack must be 1..64"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"preprocess": {"width": 0}})").find("preprocess.width and height"), std::string::npos);
+  EXPECT_NE(error_of(R"({"rmsprop": {"alpha": 1.5}})").find("rmsprop.alpha must be in [0, 1)"), std::string::npos);
+  EXPECT_NE(error_of(R"({"optimizer": "adam"})").find("optimizer: optimizer must be"), std::string::npos);
+  EXPECT_EQ(error_of(R"({"num_envs": 16, "seed": 18446744073709551615, "gamma": 0.5})"), "");
 }
 
 }  // namespace
