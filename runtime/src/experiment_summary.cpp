@@ -57,17 +57,7 @@ Range range_of(const std::vector<double>& v) {
 }
 
 std::string frames_text(const std::optional<std::int64_t>& f) {
-  if (!f) return "not reached";
-  char buf[32];
-  const auto x = static_cast<double>(*f);
-  if (x >= 1e6) {
-    std::snprintf(buf, sizeof buf, "%.2fM", x / 1e6);
-  } else if (x >= 1e4) {
-    std::snprintf(buf, sizeof buf, "%.0fk", x / 1e3);
-  } else {
-    std::snprintf(buf, sizeof buf, "%.0f", x);
-  }
-  return buf;
+  return f ? format_count(static_cast<double>(*f)) : "not reached";
 }
 
 // "median [min-max] (k of n)" of the reached frames, or "not reached (0 of n)".

@@ -156,18 +156,6 @@ Summary summarize(std::vector<double> values) {
 
 namespace {
 
-std::string format_count(double v) {
-  char buf[32];
-  if (v >= 1e6) {
-    std::snprintf(buf, sizeof buf, "%.2fM", v / 1e6);
-  } else if (v >= 1e3) {
-    std::snprintf(buf, sizeof buf, "%.1fk", v / 1e3);
-  } else {
-    std::snprintf(buf, sizeof buf, "%.0f", v);
-  }
-  return buf;
-}
-
 std::string format_duration(double s) {
   char buf[32];
   if (!(s >= 0) || s > 1e7) return "--";
@@ -197,6 +185,18 @@ std::string progress_line(const ProgressRow& row, double fraction, double eta_se
                 static_cast<long long>(row.episodes), row.mean_return, row.median_return, row.policy_loss,
                 row.value_loss, row.entropy, row.expert_loss, row.kl_scale, format_duration(eta_seconds).c_str());
   return line;
+}
+
+std::string format_count(double v) {
+  char buf[32];
+  if (v >= 1e6) {
+    std::snprintf(buf, sizeof buf, "%.2fM", v / 1e6);
+  } else if (v >= 1e3) {
+    std::snprintf(buf, sizeof buf, "%.1fk", v / 1e3);
+  } else {
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+  }
+  return buf;
 }
 
 }  // namespace xacktr::runtime

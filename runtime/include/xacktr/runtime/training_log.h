@@ -72,6 +72,9 @@ struct Summary {
 };
 [[nodiscard]] Summary summarize(std::vector<double> values);
 
+// A count for people: "1.23M", "45.6k", "512".
+[[nodiscard]] std::string format_count(double v);
+
 // The console's progress line for `row`: a 20-character bar filled to `fraction` (clamped to
 // [0, 1]), the update, frames ("1.23M", "45.6k"), frames per second, episodes, the returns, the
 // losses, the KL scale and the ETA ("1h02m", "3m07s"; "--" when `eta_seconds` is negative, not
