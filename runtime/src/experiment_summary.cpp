@@ -82,18 +82,21 @@ void write_text(const std::filesystem::path& path, const std::string& text) {
   write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
 }
 
-// Per setting, the mean over seeds of the training mean return at each logged frame count every
-// seed has reached (with enough episodes), with the min-max over seeds as its band.
+// Per setting, the mean over seeds of the training mean return at each logged frame count (with
+// enough episodes), with the min-max over seeds as its band; where runs are of unequal length
+// (a grid in progress), a point averages the runs that got there.
 ChartSeries curve_of(const std::string& name, const std::vector<RunSummary>& runs, cv::Scalar color) {
-  ChartSeries series{.name = name, .color = color};
   std::map<std::int64_t, std::vector<double>> at;
+  std::size_t started = 0;
   for (const auto& r : runs) {
+    started += r.rows.empty() ? 0 : 1;
     for (const auto& row : r.rows) {
       if (row.episodes >= kMinEpisodesForCurve) at[row.frames].push_back(row.mean_return);
     }
   }
+  ChartSeries series{.name = name + " (" + std::to_string(started) + " of " + std::to_string(runs.size()) + " runs)",
+                     .color = color};
   for (const auto& [frames, values] : at) {
-    if (values.size() != runs.size()) continue;
     const Range v = range_of(values);
     series.points.emplace_back(static_cast<double>(frames), v.mean);
     series.band_low.push_back(v.lo);
@@ -123,7 +126,7 @@ void summarize_experiment(const ExperimentSpec& spec, const std::filesystem::pat
   md +=
       "| setting | finished | eval mean [min–max] | eval median [min–max] | first success | threshold | wall (mean) | "
       "frames/s |\n|---|---|---|---|---|---|---|---|\n";
-  Chart chart{.title = spec.name + ": training return (mean of last 100 episodes), mean over seeds, min-max band",
+  Chart chart{.title = "training return (mean of the last 100 episodes): mean over seeds, band min-max",
               .x_label = "frames",
               .y_label = "return"};
   const std::vector<cv::Scalar> colors = {{200, 90, 20},  {30, 120, 220}, {40, 160, 40}, {60, 40, 200},
