@@ -21,6 +21,23 @@ namespace {
 }  // namespace
 
 std::vector<std::uint8_t> read_file(const std::filesystem::path& path, std::size_t max_bytes) {
+  // Before opening: a FIFO would block the open until a writer comes, a directory or a device has
+  // no meaningful size, and a huge file is refused before any byte is read.
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) throw_io(path.string(), "cannot open for reading: no such file");
+  if (!std::filesystem::is_regular_file(status)) {
+    const char* what = std::filesystem::is_directory(status) ? "a directory"
+                       : std::filesystem::is_fifo(status)    ? "a FIFO"
+                       : std::filesystem::is_character_file(status) || std::filesystem::is_block_file(status)
+                           ? "a device"
+                           : "not a regular file";
+    throw_io(path.string(), std::string("cannot read it as a file: it is ") + what);
+  }
+  if (const auto on_disk = std::filesystem::file_size(path, ec); !ec && on_disk > max_bytes) {
+    throw_io(path.string(),
+             "too large: " + std::to_string(on_disk) + " bytes (limit " + std::to_string(max_bytes) + ")");
+  }
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw_io(path.string(), "cannot open for reading");
   const auto end = in.tellg();

@@ -1,5 +1,7 @@
 #include "train_checkpoint.h"
 
+#include <cmath>
+#include <limits>
 #include <string>
 
 #include "xacktr/core/binary_io.h"
@@ -30,6 +32,12 @@ OpenedRun open_run(const std::filesystem::path& path, const nn::Architecture* ar
   run.payload_offset = static_cast<std::size_t>(opened.payload.data() - run.bytes.data());
   run.payload_size = opened.payload.size();
   return run;
+}
+
+double finite(ByteReader& r, const char* what) {
+  const auto v = r.get<double>();
+  if (!std::isfinite(v)) r.fail(std::string(what) + " is not finite");
+  return v;
 }
 
 }  // namespace
@@ -95,11 +103,13 @@ void load_run_state(const std::filesystem::path& path, const nn::Architecture& a
   learner.set_params(params);
   learner.load_state(r);
   RunBook loaded;
-  loaded.update = r.get<std::int64_t>();
-  loaded.frames = r.get<std::int64_t>();
-  loaded.episodes = r.get<std::int64_t>();
+  // A valid checksum proves the bytes, not the values: every counter is range-checked too.
+  constexpr auto kMax = std::numeric_limits<std::int64_t>::max();
+  loaded.update = r.get_in_range<std::int64_t>(0, kMax, "update count");
+  loaded.frames = r.get_in_range<std::int64_t>(0, kMax, "frame count");
+  loaded.episodes = r.get_in_range<std::int64_t>(0, kMax, "episode count");
   const auto window = r.get_in_range<std::uint32_t>(0, kReturnWindow, "return window");
-  for (std::uint32_t i = 0; i < window; ++i) loaded.recent_returns.push_back(r.get<double>());
+  for (std::uint32_t i = 0; i < window; ++i) loaded.recent_returns.push_back(finite(r, "recent return"));
   loaded.action_rng = get_rng(r);
   loaded.expert_rng = get_rng(r);
   const auto envs = static_cast<std::uint32_t>(pool.size());
@@ -107,9 +117,9 @@ void load_run_state(const std::filesystem::path& path, const nn::Architecture& a
   std::vector<ActorPool::EnvCounters> counters(n);
   for (std::uint32_t i = 0; i < n; ++i) {
     auto& c = counters[i];
-    c.episodes = r.get<std::int64_t>();
-    c.episode_return = r.get<double>();
-    c.episode_length = r.get<std::int32_t>();
+    c.episodes = r.get_in_range<std::int64_t>(0, kMax, "env episode count");
+    c.episode_return = finite(r, "env episode return");
+    c.episode_length = r.get_in_range<std::int32_t>(0, std::numeric_limits<std::int32_t>::max(), "env episode length");
     const std::uint32_t space = pool.visits(static_cast<int>(i)).key_space();
     const auto visited = r.get_in_range<std::uint32_t>(0, space, "visited places");
     for (std::uint32_t k = 0; k < visited; ++k) {

@@ -1,6 +1,7 @@
 #include "xacktr/core/file_io.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -62,6 +63,33 @@ TEST(FileIo, StaleTempFilesOfDeadProcessesAreRemoved) {
   EXPECT_TRUE(std::filesystem::exists(dir / "notes.tmp.abc"));
   EXPECT_TRUE(std::filesystem::exists(dir / "x.tmp."));
   EXPECT_EQ(remove_stale_temp_files(dir / "missing"), 0U);
+  std::filesystem::remove_all(dir);
+}
+
+// Inputs that are not regular files are refused at once, naming what they are: a FIFO does not
+// block the read, a directory does not claim a size, /dev/zero is not read.
+TEST(FileIo, NonRegularFilesAreRefusedNamingWhatTheyAre) {
+  const auto dir = std::filesystem::temp_directory_path() / ("xacktr_nonregular_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto fifo = dir / "level.maze";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  auto message_of = [](const std::filesystem::path& p) {
+    try {
+      (void)read_file(p);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::kIo);
+      return std::string(e.what());
+    }
+    return std::string("read");
+  };
+  EXPECT_NE(message_of(fifo).find("level.maze: cannot read it as a file: it is a FIFO"), std::string::npos);
+  EXPECT_NE(message_of(dir).find("it is a directory"), std::string::npos);
+  EXPECT_NE(message_of("/dev/zero").find("it is a device"), std::string::npos);
+  EXPECT_NE(message_of(dir / "missing").find("no such file"), std::string::npos);
+  std::ofstream(dir / "big.bin") << std::string(100, 'x');
+  EXPECT_EQ(message_of(dir / "big.bin"), "read");
+  EXPECT_THROW((void)read_file(dir / "big.bin", 99), Error);
   std::filesystem::remove_all(dir);
 }
 

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -13,6 +14,7 @@
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
 #include "xacktr/core/format_header.h"
+#include "xacktr/core/hash.h"
 #include "xacktr/emu/wrapper.h"
 #include "xacktr/nn/losses.h"
 #include "xacktr/runtime/actor_pool.h"
@@ -195,6 +197,26 @@ TEST(Trainer, OldCheckpointVersionIsRejectedByResumeNamingTheFile) {
 TEST(Trainer, DamagedCheckpointIsRejectedWithTheFileName) {
   expect_resume_rejected(
       "damaged", [](std::vector<std::uint8_t>& bytes) { bytes[bytes.size() / 2] ^= 0x40; }, "");
+}
+
+// A checkpoint whose checksum is valid but whose counters are not (an update count of -1) is
+// refused naming the field: the checksum is recomputed after the edit.
+TEST(Trainer, CheckpointCountersAreRangeCheckedOnResume) {
+  expect_resume_rejected(
+      "negative-update",
+      [](std::vector<std::uint8_t>& bytes) {
+        // After 1 update of small_config: update 1, then frames 40.
+        std::vector<std::uint8_t> pattern(16);
+        const std::int64_t one = 1, forty = 40, minus_one = -1;
+        std::memcpy(pattern.data(), &one, 8);
+        std::memcpy(pattern.data() + 8, &forty, 8);
+        const auto at = std::search(bytes.begin() + 40, bytes.end(), pattern.begin(), pattern.end());
+        ASSERT_NE(at, bytes.end());
+        std::memcpy(&*at, &minus_one, 8);
+        const std::uint64_t sum = hash64(std::span(bytes).subspan(40));
+        std::memcpy(bytes.data() + 32, &sum, 8);
+      },
+      "update count out of range: -1");
 }
 
 TEST(Trainer, PipelinedModeTrainsWithPolicyLagAtMostOne) {
