@@ -1,5 +1,7 @@
 #include "xacktr/metrics/dds_entity.h"
 
+#include <cstdlib>
+#include <mutex>
 #include <string>
 
 #include "xacktr/core/error.h"
@@ -9,6 +11,36 @@ namespace xacktr::metrics::dds {
 void throw_dds_error(const char* operation, dds_return_t code) {
   throw Error(ErrorKind::kIo, std::string("DDS: ") + operation + " failed: " + dds_strretcode(code) + " (" +
                                   std::to_string(code) + ")");
+}
+
+const char* loopback_config() {
+  return R"(<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain id="any">
+    <General>
+      <Interfaces>
+        <NetworkInterface name="lo"/>
+      </Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+    </General>
+    <Discovery>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>
+      <Peers>
+        <Peer address="127.0.0.1"/>
+      </Peers>
+    </Discovery>
+  </Domain>
+</CycloneDDS>)";
+}
+
+bool apply_default_config() {
+  static std::once_flag once;
+  static bool applied = false;
+  std::call_once(once, [] {
+    const char* uri = std::getenv("CYCLONEDDS_URI");
+    if (uri == nullptr || *uri == '\0') applied = ::setenv("CYCLONEDDS_URI", loopback_config(), 1) == 0;
+  });
+  return applied;
 }
 
 }  // namespace xacktr::metrics::dds

@@ -70,14 +70,16 @@ loopback="file://$(cd "$(dirname "$0")/../.." && pwd)/metrics/config/cyclonedds-
 domain=$((1 + $$ % 100))
 health_run="health-$$"
 printf '{"log_interval_updates": 1, "actor_threads": 2}\n' >"$work/log_every_update.json"
-CYCLONEDDS_URI=$loopback "$xacktr" metrics record --domain "$domain" --run "$health_run" --seconds 500 \
+# `record` and `train` run without CYCLONEDDS_URI (the built-in loopback default), `watch` with the
+# shipped loopback file: the default reaches the same local peers.
+env -u CYCLONEDDS_URI "$xacktr" metrics record --domain "$domain" --run "$health_run" --seconds 500 \
   --out "$work/metrics.csv" >"$work/record.txt" 2>&1 &
 record_pid=$!
 CYCLONEDDS_URI=$loopback "$xacktr" metrics watch --plain --domain "$domain" --run "$health_run" --seconds 500 \
   >"$work/watch.txt" 2>&1 &
 watch_pid=$!
 # --dds-wait: training starts once both subscribers are matched, so no best-effort sample is lost.
-expect_rc 0 "train publishes metrics" env CYCLONEDDS_URI="$loopback" "$xacktr" train \
+expect_rc 0 "train publishes metrics" env -u CYCLONEDDS_URI "$xacktr" train \
   --config "$work/log_every_update.json" --env maze:my-way-home-very-sparse --envs 2 --frames 480 \
   --out "$work/$health_run" --dds-domain "$domain" --dds-wait 60 --expert "$work/e.xexp" --expert-advantage simple
 sleep 1  # the last samples cross the loopback interface

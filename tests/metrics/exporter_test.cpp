@@ -13,6 +13,8 @@
 
 #include "metrics_test_support.h"
 #include "xacktr/core/error.h"
+#include "xacktr/core/file_io.h"
+#include "xacktr/metrics/dds_entity.h"
 #include "xacktr/metrics/subscriber.h"
 
 namespace xacktr::metrics {
@@ -22,6 +24,21 @@ class ExporterTest : public ::testing::Test {
  protected:
   void SetUp() override { testing::use_loopback_config(); }
 };
+
+// Without CYCLONEDDS_URI the metrics stay on this machine: the built-in default is the shipped
+// loopback configuration, element for element.
+TEST(DdsDefaults, TheDefaultConfigurationIsTheShippedLoopbackOne) {
+#ifdef XACKTR_METRICS_LOOPBACK_CONFIG
+  const std::string file = read_text_file(XACKTR_METRICS_LOOPBACK_CONFIG);
+  const auto from = file.find("<CycloneDDS");
+  ASSERT_NE(from, std::string::npos);
+  std::string shipped = file.substr(from);
+  while (!shipped.empty() && (shipped.back() == '\n' || shipped.back() == ' ')) shipped.pop_back();
+  EXPECT_EQ(std::string(dds::loopback_config()), shipped);
+#else
+  GTEST_SKIP() << "built without the loopback config path";
+#endif
+}
 
 TEST_F(ExporterTest, RejectsBadOptions) {
   ExporterOptions o;

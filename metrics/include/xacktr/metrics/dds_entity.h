@@ -103,12 +103,22 @@ class Qos {
   dds_qos_t* qos_;
 };
 
+// The configuration used when CYCLONEDDS_URI is unset or empty: loopback only, no multicast
+// (the text of metrics/config/cyclonedds-loopback.xml, checked by a test). Metrics reach a network
+// only when the user names a configuration in CYCLONEDDS_URI (docs/metrics.md, "Security").
+[[nodiscard]] const char* loopback_config();
+// Sets CYCLONEDDS_URI to loopback_config() when it is unset or empty; once per process, before
+// the first domain is created (Participant calls it). Returns whether the default was applied.
+bool apply_default_config();
+
 class Participant : public Entity {
  public:
   // Creates the domain on first use in this process: Cyclone then reads its configuration from
-  // CYCLONEDDS_URI (an invalid configuration makes this throw).
+  // CYCLONEDDS_URI, the loopback one unless the user set another (an invalid configuration makes
+  // this throw).
   explicit Participant(dds_domainid_t domain)
-      : Entity(check(dds_create_participant(domain, nullptr, nullptr), "dds_create_participant")) {}
+      : Entity(check((apply_default_config(), dds_create_participant(domain, nullptr, nullptr)),
+                     "dds_create_participant")) {}
 };
 
 class Topic : public Entity {
