@@ -18,8 +18,8 @@ run=runs/demo-very-sparse
 frames=${XACKTR_DEMO_FRAMES:-1M}
 mkdir -p "$run"
 echo "== expert demonstrations (automatic maze expert)"
-solved=$($xacktr expert solve maze:my-way-home-very-sparse --episodes 66 --out "$run/expert.xexp" | tail -n 1)
-echo "$solved"
+solve_log=$($xacktr expert solve maze:my-way-home-very-sparse --episodes 66 --out "$run/expert.xexp")
+tail -n 1 <<<"$solve_log"
 $xacktr expert info "$run/expert.xexp"
 echo "== training: expert-augmented ACKTR, $frames frames"
 $xacktr train --config configs/demo-maze-very-sparse.json --expert "$run/expert.xexp" --frames "$frames" \
@@ -27,6 +27,6 @@ $xacktr train --config configs/demo-maze-very-sparse.json --expert "$run/expert.
 echo "== evaluation (20 episodes)"
 $xacktr eval "$run" --episodes 20 | tee "$run/eval.txt"
 reached=$(grep -c '^episode [0-9]*: return [1-9]' "$run/eval.txt" || true)
-expert=$(sed -n 's/^solved \([0-9]*\)\/\([0-9]*\) episodes.*/\1 of \2/p' <<<"$solved")
+expert=$(sed -n 's/^solved \([0-9]*\)\/\([0-9]*\) episodes.*/\1 of \2/p' <<<"$solve_log" | tail -n 1)
 echo "== done: curve $run/curve.png, logs $run/progress.csv, checkpoint $run/checkpoint.xckpt"
-echo "The agent reached the vest in $reached of 20 evaluation episodes (the automatic expert: $expert)."
+echo "The agent reached the vest in $reached of 20 evaluation episodes (the automatic expert solved $expert of its demonstrations)."
