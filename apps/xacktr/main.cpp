@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "commands.h"
 #include "xacktr/core/error.h"
@@ -20,6 +21,16 @@ int main(int argc, char** argv) {
   xacktr::cli::add_expert_command(app);
   xacktr::cli::add_metrics_command(app);
   xacktr::cli::add_experiment_command(app);
+  if (argc >= 2 && argv[1][0] != '-') {
+    const std::string name = argv[1];
+    const auto subs = app.get_subcommands([&](CLI::App* sub) { return sub->get_name() == name; });
+    if (subs.empty()) {
+      std::string shown;
+      for (const char c : name) shown += (c >= 0x20 && c < 0x7f) ? c : '?';  // never raw bytes on a terminal
+      std::fprintf(stderr, "xacktr: error: unknown subcommand '%s' (xacktr --help lists them)\n", shown.c_str());
+      return static_cast<int>(xacktr::ExitCode::kUsage);
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::RuntimeError& e) {

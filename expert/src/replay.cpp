@@ -13,6 +13,14 @@
 namespace xacktr::expert {
 namespace {
 
+// A float as printed for a mismatch: shortest exact decimal and its bits (-0, NaN and the last
+// bit are visible, unlike std::to_string's six decimals).
+std::string exact(float v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g (bits 0x%08x)", static_cast<double>(v), std::bit_cast<std::uint32_t>(v));
+  return buf;
+}
+
 std::unique_ptr<emu::Env> make_core(std::string_view name, const emu::EnvOptions& options, const EnvMaker& maker) {
   std::unique_ptr<emu::Env> core = maker ? maker(name, options) : emu::make_env(name, options);
   if (!core) throw_invalid_argument("env maker returned no env for '" + std::string(name) + "'");
@@ -112,7 +120,7 @@ void replay_trajectory(emu::Env& env, const DatasetMeta& meta, const Trajectory&
     if (r.truncated) flags |= kStepTruncated;
     if (r.life_lost) flags |= kStepLifeLost;
     if (std::bit_cast<std::uint32_t>(r.reward) != std::bit_cast<std::uint32_t>(t.rewards[i])) {  // bitwise: -0, NaN
-      fail(i, "reward " + std::to_string(r.reward) + " differs from the stored " + std::to_string(t.rewards[i]));
+      fail(i, "reward " + exact(r.reward) + " differs from the stored " + exact(t.rewards[i]));
     }
     if (flags != t.flags[i]) {
       fail(i, "step flags " + std::to_string(flags) + " differ from the stored " + std::to_string(t.flags[i]));

@@ -34,6 +34,17 @@ OpenedRun open_run(const std::filesystem::path& path, const nn::Architecture* ar
   return run;
 }
 
+void check_resumable(const std::filesystem::path& path, std::uint32_t version) {
+  if (version < kOldestResumableVersion) {
+    throw_bad_input(path.string(), "TRUN version " + std::to_string(version) +
+                                       " (written before per-episode visit counts) cannot be resumed by this build, "
+                                       "which resumes versions " +
+                                       std::to_string(kOldestResumableVersion) + ".." +
+                                       std::to_string(kRunStateVersion) +
+                                       "; start a new run (xacktr eval still reads its parameters)");
+  }
+}
+
 double finite(ByteReader& r, const char* what) {
   const auto v = r.get<double>();
   if (!std::isfinite(v)) r.fail(std::string(what) + " is not finite");
@@ -79,17 +90,14 @@ void save_run_state(const std::filesystem::path& path, const nn::Architecture& a
   write_file_atomic(path, out);
 }
 
+void check_run_state(const std::filesystem::path& path, const nn::Architecture& arch) {
+  check_resumable(path, open_run(path, &arch).version);
+}
+
 void load_run_state(const std::filesystem::path& path, const nn::Architecture& arch, Learner& learner, ActorPool& pool,
                     RunBook& book) {
   const OpenedRun run = open_run(path, &arch);
-  if (run.version < kOldestResumableVersion) {
-    throw_bad_input(path.string(), "TRUN version " + std::to_string(run.version) +
-                                       " (written before per-episode visit counts) cannot be resumed by this build, "
-                                       "which resumes versions " +
-                                       std::to_string(kOldestResumableVersion) + ".." +
-                                       std::to_string(kRunStateVersion) +
-                                       "; start a new run (xacktr eval still reads its parameters)");
-  }
+  check_resumable(path, run.version);
   ByteReader r(std::span(run.bytes).subspan(run.payload_offset, run.payload_size), path.string());
   if (r.get_string() != arch.describe()) r.fail("architecture differs from this run's");
   std::vector<float> params(learner.params().size());

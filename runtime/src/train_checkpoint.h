@@ -39,6 +39,11 @@ struct RunBook {
 void save_run_state(const std::filesystem::path& path, const nn::Architecture& arch, const Learner& learner,
                     const ActorPool& pool, const RunBook& book);
 
+// Checks `path` as a checkpoint of `arch` (header, size, checksum, content hash, version) without
+// restoring anything: the Trainer calls it before it builds envs and the learner, so a damaged
+// file is refused in milliseconds. Error(kBadInput/kIo) as load_run_state.
+void check_run_state(const std::filesystem::path& path, const nn::Architecture& arch);
+
 // Restores what save_run_state wrote into a freshly built trainer's parts (same architecture,
 // env count and env kinds). Error(kBadInput) naming `path` for a damaged, foreign or old-version
 // file; Error(kIo) when it cannot be read. On failure the parts may be partly restored: the

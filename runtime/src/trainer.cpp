@@ -197,6 +197,8 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
     throw_invalid_argument("training needs a grayscale (stacked) observation");
   }
   const nn::Architecture arch = run_architecture(*probe, config_);
+  // A damaged or foreign checkpoint is refused before the envs, the dataset and the learner exist.
+  if (resume) detail::check_run_state(checkpoint_path(), arch);
   impl_ = std::make_unique<Impl>(config_, std::move(hooks), arch);
   Impl& m = *impl_;
 

@@ -20,6 +20,8 @@ expect_rc() {  # expect_rc CODE DESCRIPTION COMMAND...
 }
 expect_rc 0 "help" "$xacktr" --help
 expect_rc 2 "no subcommand" "$xacktr"
+expect_rc 2 "unknown subcommand" "$xacktr" frobnicate
+grep -q "unknown subcommand 'frobnicate'" "$work/out.txt" || { echo "FAIL: unknown subcommand message"; failures=$((failures + 1)); }
 expect_rc 2 "unknown env family" "$xacktr" render nosuch:env --out "$work/r"
 expect_rc 2 "bad frames suffix" "$xacktr" train --frames 5X --out "$work/x"
 expect_rc 0 "render maze" "$xacktr" render maze:my-way-home --steps 3 --out "$work/frames"

@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cmath>
+#include <cstdio>
+
 #include "expert_fixtures.h"
 #include "xacktr/core/error.h"
 #include "xacktr/expert/dataset_io.h"
@@ -64,6 +68,26 @@ TEST(ExpertReplay, DivergingDynamicsAreDetected) {
   d = record_fake(fake_meta(), 1, {30});
   d.trajectories[0].seed += 1;
   EXPECT_THROW((void)verify_dataset(d, "x.xexp", {}, fake_maker()), Error);
+}
+
+// A stored reward one bit off is reported with both values exactly (std::to_string printed
+// "0.000000 differs from the stored 0.000000").
+TEST(ExpertReplay, RewardMismatchPrintsTheValuesThatDiffer) {
+  ExpertDataset d = record_fake(fake_meta(), 1, {30});
+  float& stored = d.trajectories[0].rewards[2];
+  const float replayed = stored;
+  stored = std::nextafter(stored, 1.0F);
+  try {
+    (void)verify_dataset(d, "x.xexp", {}, fake_maker());
+    FAIL() << "mismatch not detected";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    char want[128];
+    std::snprintf(want, sizeof want, "reward %.9g (bits 0x%08x) differs from the stored %.9g (bits 0x%08x)",
+                  static_cast<double>(replayed), std::bit_cast<std::uint32_t>(replayed), static_cast<double>(stored),
+                  std::bit_cast<std::uint32_t>(stored));
+    EXPECT_NE(m.find(want), std::string::npos) << m;
+  }
 }
 
 TEST(ExpertReplay, WrongContentOrPipelineIsRejectedBeforeReplay) {

@@ -199,6 +199,25 @@ TEST(Trainer, DamagedCheckpointIsRejectedWithTheFileName) {
       "damaged", [](std::vector<std::uint8_t>& bytes) { bytes[bytes.size() / 2] ^= 0x40; }, "");
 }
 
+// The damage is found before the trainer builds its envs: only the probe env is made.
+TEST(Trainer, DamagedCheckpointIsRejectedBeforeTheEnvsAreBuilt) {
+  auto c = small_config("damaged-early", 1);
+  (void)train(c, false);
+  const auto path = c.out_dir / "checkpoint.xckpt";
+  auto bytes = read_file(path);
+  bytes[bytes.size() / 2] ^= 0x40;
+  write_file_atomic(path, bytes);
+  auto made = std::make_shared<int>(0);
+  TrainerHooks hooks = fake_hooks(false);
+  hooks.make_core_env = [made](int i) -> std::unique_ptr<emu::Env> {
+    ++*made;
+    return std::make_unique<testing::FakeEnv>(36, 36, 17 + 3 * i, 0, 4, 1);
+  };
+  EXPECT_THROW(Trainer(c, std::move(hooks), /*resume=*/true), Error);
+  EXPECT_EQ(*made, 1);
+  std::filesystem::remove_all(c.out_dir);
+}
+
 // A checkpoint whose checksum is valid but whose counters are not (an update count of -1) is
 // refused naming the field: the checksum is recomputed after the edit.
 TEST(Trainer, CheckpointCountersAreRangeCheckedOnResume) {
