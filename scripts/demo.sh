@@ -5,7 +5,7 @@
 # it solves it: the automatic expert writes 66 demonstrations, training shows progress on the
 # terminal, and the run ends with a 20-episode evaluation, a plot and one sentence saying how
 # often the agent reached the vest.
-# Environment: XACKTR_DEMO_FRAMES (default 1M raw frames, about 4-6 minutes on 2 cores native),
+# Environment: XACKTR_DEMO_FRAMES (default 1M raw frames, about 3 minutes on 2 idle cores native),
 # XACKTR_DEMO_PRESET (default release-native; release = the portable build the tests use).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,4 +29,4 @@ $xacktr eval "$run" --episodes 20 | tee "$run/eval.txt"
 reached=$(grep -c '^episode [0-9]*: return [1-9]' "$run/eval.txt" || true)
 expert=$(sed -n 's/^solved \([0-9]*\)\/\([0-9]*\) episodes.*/\1 of \2/p' <<<"$solve_log" | tail -n 1)
 echo "== done: curve $run/curve.png, logs $run/progress.csv, checkpoint $run/checkpoint.xckpt"
-echo "The agent reached the vest in $reached of 20 evaluation episodes (the automatic expert solved $expert of its demonstrations)."
+echo "The agent reached the vest in $reached of 20 evaluation episodes (the automatic expert reached it in $expert demonstrations)."
