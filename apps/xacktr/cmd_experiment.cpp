@@ -44,7 +44,7 @@ void adopt_spec(const std::filesystem::path& spec_path, const std::filesystem::p
                            spec_path.string() + "): use a new --out");
   }
   std::filesystem::create_directories(dir);
-  write_file_atomic(kept, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+  write_text_file_atomic(kept, text);
 }
 
 // Waits for a child that must succeed (the dataset solver); Error naming `what` otherwise.

@@ -110,6 +110,10 @@ pid_t temp_file_pid(const std::string& name) {
 
 }  // namespace
 
+void write_text_file_atomic(const std::filesystem::path& path, std::string_view text) {
+  write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+}
+
 std::uintmax_t remove_stale_temp_files(const std::filesystem::path& dir) {
   std::error_code ec;
   std::uintmax_t freed = 0;

@@ -17,10 +17,7 @@ namespace {
 
 using nlohmann::json;
 
-void write_json(const std::filesystem::path& path, const json& j) {
-  const std::string text = j.dump(2) + "\n";
-  write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
-}
+void write_json(const std::filesystem::path& path, const json& j) { write_text_file_atomic(path, j.dump(2) + "\n"); }
 
 json read_json(const std::filesystem::path& path) {
   try {

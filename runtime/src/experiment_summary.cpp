@@ -78,10 +78,6 @@ std::string num(double v) {
   return buf;
 }
 
-void write_text(const std::filesystem::path& path, const std::string& text) {
-  write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
-}
-
 // Per setting, the mean over seeds of the training mean return at each logged frame count (with
 // enough episodes), with the min-max over seeds as its band; where runs are of unequal length
 // (a grid in progress), a point averages the runs that got there.
@@ -182,8 +178,8 @@ void summarize_experiment(const ExperimentSpec& spec, const std::filesystem::pat
             (spec.threshold ? frames_text(r.threshold_frames) : std::string("–")) + " |\n";
     }
   }
-  write_text(out / "summary.csv", csv);
-  write_text(out / "summary.md", md);
+  write_text_file_atomic(out / "summary.csv", csv);
+  write_text_file_atomic(out / "summary.md", md);
   if (!cv::imwrite((out / "curves.png").string(), render_chart(chart))) {
     throw_io((out / "curves.png").string(), "cannot write PNG");
   }

@@ -3,17 +3,13 @@
 #include <algorithm>
 #include <chrono>
 
+#include "wall_clock.h"
 #include "xacktr/core/error.h"
 #include "xacktr/nn/losses.h"
 
 namespace xacktr::runtime {
-namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-}  // namespace
+using detail::seconds_since;
 
 Learner::Learner(const nn::Architecture& arch, const TrainConfig& config, std::span<const float> initial_params,
                  std::uint64_t seed)

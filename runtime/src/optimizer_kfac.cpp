@@ -3,6 +3,7 @@
 #include <chrono>
 
 #include "first_order_optimizers.h"
+#include "wall_clock.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/rng.h"
 #include "xacktr/kfac/kfac_optimizer.h"
@@ -13,9 +14,7 @@
 namespace xacktr::runtime {
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
+using detail::seconds_since;
 
 kfac::LayerKind kfac_kind(nn::LayerKind kind) {
   return kind == nn::LayerKind::kConv ? kfac::LayerKind::kConv : kfac::LayerKind::kFullyConnected;

@@ -13,6 +13,7 @@
 
 #include "busy_clock.h"
 #include "train_checkpoint.h"
+#include "wall_clock.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
 #include "xacktr/core/log.h"
@@ -30,7 +31,7 @@ namespace xacktr::runtime {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+using detail::seconds_since;
 
 // What the learner thread reports per update.
 struct UpdateOutcome {
@@ -286,11 +287,7 @@ TrainProgress Trainer::run() {
     log_info("removed " + std::to_string(freed) + " bytes of temp files left in " + config_.out_dir.string() +
              " by killed runs");
   }
-  {
-    const std::string json = train_config_json(config_);
-    write_file_atomic(config_.out_dir / "config.json",
-                      std::span(reinterpret_cast<const std::uint8_t*>(json.data()), json.size()));
-  }
+  write_text_file_atomic(config_.out_dir / "config.json", train_config_json(config_));
   TrainingLog log(config_.out_dir, m.book.update);
   const bool pipelined = config_.mode == TrainMode::kPipelined;
   const bool tty = config_.progress_bar && ::isatty(STDOUT_FILENO) != 0;

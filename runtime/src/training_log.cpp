@@ -31,7 +31,7 @@ std::int64_t truncate_log(const std::filesystem::path& path, std::int64_t keep_t
     if (n > 0) last = std::max<std::int64_t>(last, update);
     kept += line + '\n';
   }
-  if (dropped) write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(kept.data()), kept.size()));
+  if (dropped) write_text_file_atomic(path, kept);
   return last;
 }
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace xacktr {
@@ -18,6 +19,8 @@ namespace xacktr {
 // Writes to "<path>.tmp.<pid>", flushes it to disk (fsync), then renames it over `path`: readers
 // see either the old file or the complete new one, never a partial write. Throws Error(kIo).
 void write_file_atomic(const std::filesystem::path& path, std::span<const std::uint8_t> bytes);
+// The same for text (JSON, CSV, Markdown).
+void write_text_file_atomic(const std::filesystem::path& path, std::string_view text);
 
 // Deletes the "<name>.tmp.<pid>" files that write_file_atomic leaves in `dir` when its process is
 // killed mid-write: those whose pid names no running process (a live pid, possibly reused, keeps
