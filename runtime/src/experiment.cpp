@@ -50,6 +50,7 @@ template <typename Fn>
 void for_keys(const json& object, const std::string& where, const std::set<std::string>& allowed, Fn&& fn) {
   if (!object.is_object()) throw_invalid_argument(where + " must be a JSON object");
   for (const auto& [key, value] : object.items()) {
+    // NOLINTNEXTLINE(performance-inefficient-string-concatenation): built once, then thrown
     if (allowed.count(key) == 0) throw_invalid_argument(where + ": unknown key '" + key + "'");
     fn(key, value);
   }
@@ -161,7 +162,7 @@ std::filesystem::path write_run_config(const ExperimentSpec& spec, const Experim
   config["progress_bar"] = false;
   if (!config.contains("expert") && !dataset.empty()) config["expert"] = dataset.string();
   std::filesystem::create_directories(run.dir);
-  const auto path = run.dir / "setting.json";
+  auto path = run.dir / "setting.json";
   write_json(path, config);
   (void)load_train_config(path);  // the setting's keys are checked before anything trains
   return path;
