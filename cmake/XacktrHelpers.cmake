@@ -22,8 +22,14 @@ function(xacktr_configure_toolchain_flags)
   elseif(XACKTR_SANITIZER STREQUAL "thread")
     add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
     add_link_options(-fsanitize=thread)
+  elseif(XACKTR_SANITIZER STREQUAL "fuzzer")
+    # libFuzzer builds (clang): coverage for the fuzzer in every target, ASan + UBSan; only the
+    # fuzz/ harnesses link libFuzzer's main (-fsanitize=fuzzer).
+    add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                        -fno-sanitize-recover=undefined)
+    add_link_options(-fsanitize=address,undefined)
   elseif(NOT XACKTR_SANITIZER STREQUAL "")
-    message(FATAL_ERROR "XACKTR_SANITIZER must be '', 'address' or 'thread', not '${XACKTR_SANITIZER}'")
+    message(FATAL_ERROR "XACKTR_SANITIZER must be '', 'address', 'thread' or 'fuzzer', not '${XACKTR_SANITIZER}'")
   endif()
 endfunction()
 

@@ -2,7 +2,8 @@
 # Installs the Debian 12 packages xacktr needs, only when one is missing. Run as root.
 # --test: also what only the test suite uses (the other BLAS/LAPACK alternatives, so that
 # scripts/blas-alternatives-smoke.sh runs xacktr under each; OpenBLAS's pthread variant then becomes
-# the system's default libblas.so.3 / liblapack.so.3, as numpy or PyTorch would make it).
+# the system's default libblas.so.3 / liblapack.so.3, as numpy or PyTorch would make it) and clang
+# with its libFuzzer and sanitizer runtimes for the fuzz preset.
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
@@ -15,7 +16,7 @@ packages=(
   libreaderwriterqueue-dev libconcurrentqueue-dev libboost-dev
 )
 if [ "${1:-}" = --test ]; then
-  packages+=(libblas3 liblapack3 libopenblas0-pthread libblis4-serial)
+  packages+=(libblas3 liblapack3 libopenblas0-pthread libblis4-serial clang-14 libclang-rt-14-dev)
 fi
 missing=()
 for p in "${packages[@]}"; do

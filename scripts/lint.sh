@@ -9,9 +9,15 @@ mapfile -t files < <(git ls-files '*.cpp' '*.h' | grep -v '^roms-free-levels/car
 echo "clang-format: ${#files[@]} files"
 clang-format --dry-run --Werror "${files[@]}"
 if [ -f "$build/compile_commands.json" ]; then
-  mapfile -t sources < <(printf '%s\n' "${files[@]}" | grep '\.cpp$' | grep -v '^tests/' | grep -v '^bench/')
+  mapfile -t sources < <(printf '%s\n' "${files[@]}" | grep '\.cpp$' | grep -v '^tests/' | grep -v '^bench/' | grep -v '^fuzz/')
   echo "clang-tidy: ${#sources[@]} files"
   clang-tidy -p "$build" --quiet "${sources[@]}"
+  # The fuzz/ harnesses are only in the fuzz preset's compile database.
+  if [ -f build/fuzz/compile_commands.json ]; then
+    mapfile -t harnesses < <(printf '%s\n' "${files[@]}" | grep '^fuzz/.*\.cpp$')
+    echo "clang-tidy (fuzz preset): ${#harnesses[@]} files"
+    clang-tidy -p build/fuzz --quiet "${harnesses[@]}"
+  fi
 else
   echo "clang-tidy: skipped (no $build/compile_commands.json; configure a preset first)"
 fi

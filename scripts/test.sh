@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite: installs what is missing, builds the release and tsan presets, runs ctest
-# on both, then the smoke test under every installed BLAS/LAPACK alternative. Exit code 0 only when
-# every test passed.
+# on both and the smoke test under every installed BLAS/LAPACK alternative, then builds the fuzz
+# preset and runs every libFuzzer harness briefly (XACKTR_FUZZ_SECONDS each, default 15). Exit code
+# 0 only when every test passed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh --test
@@ -18,4 +19,8 @@ echo "== xacktr under each BLAS/LAPACK alternative"
 bash scripts/blas-alternatives-smoke.sh build/release
 echo "== ctest: tsan"
 ctest --preset tsan -j "$jobs"
+echo "== fuzz: build, kept regression inputs, ${XACKTR_FUZZ_SECONDS:=15} s per harness"
+cmake --preset fuzz >/dev/null
+cmake --build --preset fuzz -j "$jobs"
+bash scripts/fuzz.sh "$XACKTR_FUZZ_SECONDS"
 echo "== all tests passed in $(( $(date +%s) - start )) s"

@@ -1,10 +1,10 @@
 #include "env_cli.h"
 
 #include <opencv2/imgproc.hpp>
-#include <sstream>
 
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
+#include "xacktr/emu/action_list.h"
 #include "xacktr/emu/registry.h"
 
 namespace xacktr::cli {
@@ -54,32 +54,7 @@ cv::Mat frame_to_bgr(const emu::FrameView& frame, int scale) {
 }
 
 std::vector<int> read_actions_file(const std::string& path, const emu::EnvSpec& spec) {
-  std::istringstream in(read_text_file(path));
-  std::vector<int> actions;
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (const auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos) continue;
-    const auto last = line.find_last_not_of(" \t\r");
-    const std::string token = line.substr(first, last - first + 1);
-    int action = -1;
-    for (std::size_t i = 0; i < spec.action_names.size(); ++i) {
-      if (spec.action_names[i] == token) action = static_cast<int>(i);
-    }
-    if (action < 0 && token.find_first_not_of("0123456789") == std::string::npos && token.size() < 6) {
-      action = std::stoi(token);
-    }
-    if (action < 0 || static_cast<std::size_t>(action) >= spec.action_names.size()) {
-      throw_bad_input(path + ":" + std::to_string(line_number),
-                      "'" + token + "' is not an action of " + spec.name + " (0.." +
-                          std::to_string(spec.action_names.size() - 1) + " or a name)");
-    }
-    actions.push_back(action);
-  }
-  return actions;
+  return emu::parse_action_list(read_text_file(path), path, spec);
 }
 
 }  // namespace xacktr::cli

@@ -60,7 +60,10 @@ OpenedFormat open_format(std::span<const std::uint8_t> bytes, std::string_view s
   }
   ByteReader r(bytes.subspan(8, kFormatHeaderSize - 8), src);
   opened.header.version = r.get<std::uint32_t>();
-  (void)r.get<std::uint32_t>();
+  if (const auto reserved = r.get<std::uint32_t>(); reserved != 0) {
+    throw_bad_input(src, "header bytes 12..15 (reserved) are " + std::to_string(reserved) +
+                             ", not 0: a damaged file, or one from a newer xacktr");
+  }
   opened.header.content_hash = r.get<std::uint64_t>();
   const auto size = r.get<std::uint64_t>();
   const auto checksum = r.get<std::uint64_t>();

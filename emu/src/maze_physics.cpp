@@ -39,6 +39,11 @@ double maze_heading_dx(int heading) noexcept { return heading_table().dx[static_
 double maze_heading_dy(int heading) noexcept { return heading_table().dy[static_cast<std::size_t>(heading)]; }
 
 bool maze_circle_free(const MazeLevel& level, double x, double y, double radius) noexcept {
+  // Outside the grid is wall; this also keeps the cell arithmetic below in int range (and NaN out).
+  if (!(x >= 0.0 && y >= 0.0 && x <= static_cast<double>(level.width) * kMazeCellUnits &&
+        y <= static_cast<double>(level.height) * kMazeCellUnits)) {
+    return false;
+  }
   const double limit = (radius - kTouchEpsilon) * (radius - kTouchEpsilon);
   const int cx0 = static_cast<int>(std::floor((x - radius) / kMazeCellUnits));
   const int cx1 = static_cast<int>(std::floor((x + radius) / kMazeCellUnits));

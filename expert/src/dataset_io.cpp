@@ -57,7 +57,12 @@ emu::PreprocessConfig get_config(ByteReader& r) {
   m.y = r.get<std::int32_t>();
   m.width = r.get<std::int32_t>();
   m.height = r.get<std::int32_t>();
-  if (has_mask) c.mask = m;
+  if (has_mask) {
+    if (m.width < 0 || m.height < 0) r.fail("negative mask size");
+    c.mask = m;
+  } else if (m.x != 0 || m.y != 0 || m.width != 0 || m.height != 0) {
+    r.fail("a mask rectangle while the mask flag is off");
+  }
   c.width = r.get_in_range<std::int32_t>(0, 4096, "width");
   c.height = r.get_in_range<std::int32_t>(0, 4096, "height");
   c.frame_stack = r.get_in_range<std::int32_t>(1, 64, "frame_stack");

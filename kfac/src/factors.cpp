@@ -1,6 +1,7 @@
 #include "xacktr/kfac/factors.h"
 
 #include <algorithm>
+#include <bit>
 #include <cfloat>
 #include <cmath>
 #include <string>
@@ -219,6 +220,24 @@ void KroneckerFactors::fold_part(const FoldPlan& plan, int part) {
   }
 }
 
+namespace {
+
+// A factor is stored whole but used through its lower triangle: a file whose upper triangle is not
+// the mirror of the lower one, bit for bit (as save writes it), is damaged.
+void get_symmetric_matrix(ByteReader& in, Eigen::MatrixXf& m, std::string_view what) {
+  const std::size_t at = in.position();
+  get_matrix(in, m, what);
+  for (Eigen::Index j = 0; j < m.cols(); ++j) {
+    for (Eigen::Index i = j + 1; i < m.rows(); ++i) {
+      if (std::bit_cast<std::uint32_t>(m(i, j)) != std::bit_cast<std::uint32_t>(m(j, i))) {
+        throw_bad_input(in.source(), "at byte " + std::to_string(at) + ": " + std::string(what) + " is not symmetric");
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void put_matrix(ByteWriter& out, const Eigen::MatrixXf& m) {
   out.put_array(std::span<const float>(m.data(), static_cast<std::size_t>(m.size())));
 }
@@ -251,8 +270,8 @@ void KroneckerFactors::load(ByteReader& in, std::uint32_t version) {
   }
   Eigen::MatrixXf a(a_.rows(), a_.cols());
   Eigen::MatrixXf g(g_.rows(), g_.cols());
-  get_matrix(in, a, "A factor");
-  get_matrix(in, g, "G factor");
+  get_symmetric_matrix(in, a, "A factor");
+  get_symmetric_matrix(in, g, "G factor");
   batches_ = batches;
   scale_ = scale;
   stored_bound_ = {max_abs_lower(a), max_abs_lower(g)};

@@ -4,6 +4,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <type_traits>
+#include <utility>
 
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
@@ -141,13 +142,16 @@ void TrainConfig::validate() const {
   kfac.validate();
 }
 
-TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) {
-  const std::string text = read_text_file(path);
+TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig base) {
+  return parse_train_config(read_text_file(path), path.string(), std::move(base));
+}
+
+TrainConfig parse_train_config(std::string_view text, const std::string& source, TrainConfig c) {
   json root;
   try {
     root = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw_bad_input(path.string(), std::string("not valid JSON: ") + e.what());
+  } catch (const json::exception& e) {  // a syntax error, or a number no double holds (1e400)
+    throw_bad_input(source, std::string("not valid JSON: ") + e.what());
   }
   try {
     apply_object(root, "", [&](const std::string& k, const json& v) {
@@ -318,9 +322,9 @@ TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig c) 
     });
     c.validate();
   } catch (const json::exception& e) {
-    throw_bad_input(path.string(), std::string("wrong value type: ") + e.what());
+    throw_bad_input(source, std::string("wrong value type: ") + e.what());
   } catch (const Error& e) {
-    throw_bad_input(path.string(), e.what());
+    throw_bad_input(source, e.what());
   }
   return c;
 }

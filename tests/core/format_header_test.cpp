@@ -75,6 +75,16 @@ TEST(FormatHeader, RejectsWrongMagicKindVersionContentAndTrailingBytes) {
   EXPECT_NE(error_of(blob).find("unexpected bytes"), std::string::npos);
 }
 
+// The reserved field is 0 in every file this build writes; anything else is damage (or a newer
+// format), never silently ignored (a fuzzer finding: fuzz/regressions/fuzz_format_header/).
+TEST(FormatHeader, RejectsNonZeroReservedBytes) {
+  for (std::size_t at = 12; at < 16; ++at) {
+    auto blob = make_blob();
+    blob[at] = 1;
+    EXPECT_NE(error_of(blob).find("header bytes 12..15 (reserved)"), std::string::npos) << at;
+  }
+}
+
 TEST(ByteReader, RangeChecksNameTheValue) {
   std::vector<std::uint8_t> bytes;
   ByteWriter w(bytes);

@@ -227,7 +227,9 @@ TEST(MazeEnv, RejectsBadSnapshotsAndStaysUnchanged) {
   const MazePose p = env->pose();
   ASSERT_NO_THROW(make_maze("maze:my-way-home")->restore(crafted(p.x, p.y, 100)));
   bad.push_back(crafted(p.x, p.y, 3600));
-  bad.push_back(crafted(1.0, 1.0, 0));  // inside the border wall
+  bad.push_back(crafted(1.0, 1.0, 0));     // inside the border wall
+  bad.push_back(crafted(2.0e15, p.y, 0));  // far outside the level (beyond int cell indices)
+  bad.push_back(crafted(p.x, -1.0e300, 0));
   bad.push_back(crafted(std::nan(""), p.y, 0));
 
   for (std::size_t i = 0; i < bad.size(); ++i) {

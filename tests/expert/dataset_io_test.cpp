@@ -1,11 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <string>
 
 #include "expert_fixtures.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
+#include "xacktr/core/format_header.h"
+#include "xacktr/core/hash.h"
 #include "xacktr/expert/dataset_io.h"
 
 namespace xacktr::expert {
@@ -106,6 +109,24 @@ TEST(ExpertDatasetIo, WrongEnvOrContentHashIsRejected) {
   DatasetExpectation right{d.meta.env_name, d.meta.content_hash};
   EXPECT_NO_THROW((void)read_dataset(dir / "d.xexp", right));
   std::filesystem::remove_all(dir);
+}
+
+// The mask rectangle is stored whether or not there is a mask; without the mask flag it must be
+// zero, else the file is damaged (a fuzzer finding: fuzz/regressions/fuzz_expert_dataset/).
+TEST(ExpertDatasetIo, AMaskRectangleWithoutTheMaskFlagIsRejected) {
+  const ExpertDataset d = small_dataset();
+  ASSERT_FALSE(d.meta.preprocess.mask.has_value());
+  std::vector<std::uint8_t> bytes = encode_dataset(d);
+  // Payload: env name, options (key, value strings), then the preprocess fields up to the rect.
+  std::size_t at = kFormatHeaderSize + 4 + d.meta.env_name.size() + 4;
+  for (const auto& [key, value] : d.meta.env_options) at += 4 + key.size() + 4 + value.size();
+  at += 4 + 1 + 8 + 4 + 1 + 4 + 1 + 1;  // frame_skip .. mask_hud
+  ASSERT_EQ(bytes[at], 0) << "the mask flag";
+  bytes[at + 1 + 8] = 3;  // the rect's width
+  const std::uint64_t sum = hash64(std::span(bytes).subspan(kFormatHeaderSize));
+  std::memcpy(bytes.data() + 32, &sum, sizeof sum);
+  expect_bad_input([&] { (void)decode_dataset(bytes, "masked.xexp"); },
+                   {"masked.xexp", "a mask rectangle while the mask flag is off"});
 }
 
 TEST(ExpertDatasetIo, MissingFileIsAnIoError) {

@@ -203,6 +203,11 @@ TEST(KfacState, DamagedStateIsRejectedAndChangesNothing) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   std::memcpy(nan_factor.data() + a0, &nan, sizeof nan);
   expect_rejected(nan_factor);
+  // A factor whose upper triangle is not the mirror of its lower one (save writes it symmetric).
+  auto asymmetric = good;
+  const float off = 0.5F;
+  std::memcpy(asymmetric.data() + a0 + 10 * sizeof(float), &off, sizeof off);  // A(0, 1) of the 10 x 10 A
+  expect_rejected(asymmetric);
   // A state of another architecture.
   KfacOptimizer other({{LayerKind::kFullyConnected, 5, 2, 1, "x"}}, net_config(false));
   expect_rejected(state_of(other));

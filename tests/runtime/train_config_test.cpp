@@ -114,6 +114,7 @@ TEST(TrainConfig, NumbersThatDoNotFitTheirFieldAreRejectedNamingTheKey) {
   EXPECT_NE(error_of(R"({"num_envs": 16.5})").find("num_envs: must be an integer, got 16.5"), std::string::npos);
   EXPECT_NE(error_of(R"({"seed": -1})").find("seed: must not be negative, got -1"), std::string::npos);
   EXPECT_NE(error_of(R"({"gamma": 1e300})").find("gamma: out of range"), std::string::npos);
+  EXPECT_NE(error_of(R"({"gamma": 1e400})").find("not valid JSON"), std::string::npos) << "no double holds it";
   EXPECT_NE(error_of(R"({"kfac": {"damping": true}})").find("kfac: damping: must be a number"), std::string::npos);
   EXPECT_NE(error_of(R"({"preprocess": {"frame_stack": 0}})").find("preprocess.frame_stack must be 1..64"),
             std::string::npos);
@@ -121,6 +122,19 @@ TEST(TrainConfig, NumbersThatDoNotFitTheirFieldAreRejectedNamingTheKey) {
   EXPECT_NE(error_of(R"({"rmsprop": {"alpha": 1.5}})").find("rmsprop.alpha must be in [0, 1)"), std::string::npos);
   EXPECT_NE(error_of(R"({"optimizer": "adam"})").find("optimizer: optimizer must be"), std::string::npos);
   EXPECT_EQ(error_of(R"({"num_envs": 16, "seed": 18446744073709551615, "gamma": 0.5})"), "");
+}
+
+TEST(TrainConfig, TextIsReadLikeAFileNamingItsSource) {
+  const TrainConfig c = parse_train_config(R"({"num_envs": 8, "kfac": {"kl_clip": 0.01}})", "inline");
+  EXPECT_EQ(c.num_envs, 8);
+  EXPECT_FLOAT_EQ(c.kfac.kl_clip, 0.01F);
+  try {
+    (void)parse_train_config(R"({"num_envs": -3})", "from-the-spec");
+    FAIL() << "accepted num_envs -3";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kBadInput);
+    EXPECT_NE(std::string(e.what()).find("from-the-spec"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "xacktr/emu/preprocess.h"
 #include "xacktr/kfac/config.h"
@@ -87,6 +88,8 @@ struct TrainConfig {
 // Reads a JSON config file on top of `base` (only the keys present change). Error(kBadInput)
 // naming the file and the key on a parse error, a wrong type or an unknown key.
 [[nodiscard]] TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig base = {});
+// The same for JSON text; `source` names it in messages.
+[[nodiscard]] TrainConfig parse_train_config(std::string_view text, const std::string& source, TrainConfig base = {});
 // The complete config as JSON text (written into every run folder as config.json).
 [[nodiscard]] std::string train_config_json(const TrainConfig& config);
 
