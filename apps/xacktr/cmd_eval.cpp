@@ -10,6 +10,7 @@
 #include "env_cli.h"
 #include "xacktr/core/error.h"
 #include "xacktr/emu/registry.h"
+#include "xacktr/emu/wrapper.h"
 #include "xacktr/runtime/evaluate.h"
 #include "xacktr/runtime/plot.h"
 #include "xacktr/runtime/trainer.h"
@@ -27,12 +28,6 @@ struct EvalArgs {
   std::string visits;
 };
 
-const emu::Env& innermost(const emu::Env& env) {
-  const emu::Env* e = &env;
-  while (const auto* w = dynamic_cast<const emu::EnvWrapper*>(e)) e = &w->inner();
-  return *e;
-}
-
 void run_eval(const EvalArgs& a) {
   const runtime::RunModel model = runtime::load_run_model(a.run_dir);
   nn::Network net(model.architecture);
@@ -44,7 +39,7 @@ void run_eval(const EvalArgs& a) {
   runtime::EvalOptions options{.episodes = a.episodes, .seed = a.seed, .greedy = a.greedy};
   if (!a.video.empty()) {
     options.on_step_env0 = [&](const emu::Env& env) {
-      const cv::Mat img = frame_to_bgr(innermost(env).frame(), 3);
+      const cv::Mat img = frame_to_bgr(emu::innermost(env).frame(), 3);
       if (!video.isOpened()) {
         video.open(a.video, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 15.0, img.size());
         if (!video.isOpened()) throw_io(a.video, "cannot open video for writing");

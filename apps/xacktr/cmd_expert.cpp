@@ -13,6 +13,7 @@
 #include "keyboard_actions.h"
 #include "xacktr/core/error.h"
 #include "xacktr/emu/registry.h"
+#include "xacktr/emu/wrapper.h"
 #include "xacktr/expert/cart_solver.h"
 #include "xacktr/expert/dataset_io.h"
 #include "xacktr/expert/go_explore.h"
@@ -122,7 +123,7 @@ void run_replay(const ExpertArgs& a) {
   expert::FrameCallback on_frame;
   if (!a.video.empty()) {
     on_frame = [&](std::size_t, std::size_t, const emu::Env& env) {
-      const cv::Mat img = frame_to_bgr(expert::core_of(const_cast<emu::Env&>(env)).frame(), 2);
+      const cv::Mat img = frame_to_bgr(emu::innermost(env).frame(), 2);
       if (!video.isOpened()) {
         video.open(a.video, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30.0, img.size());
         if (!video.isOpened()) throw_io(a.video, "cannot open video for writing");

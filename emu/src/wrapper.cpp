@@ -32,4 +32,16 @@ void EnvWrapper::restore(std::span<const std::uint8_t> snapshot) {
   commit();
 }
 
+Env& innermost(Env& env) noexcept {
+  Env* e = &env;
+  while (auto* w = dynamic_cast<EnvWrapper*>(e)) e = &w->inner();
+  return *e;
+}
+
+const Env& innermost(const Env& env) noexcept {
+  const Env* e = &env;
+  while (const auto* w = dynamic_cast<const EnvWrapper*>(e)) e = &w->inner();
+  return *e;
+}
+
 }  // namespace xacktr::emu

@@ -1,4 +1,5 @@
 #include "xacktr/expert/maze_solver.h"
+#include "xacktr/emu/wrapper.h"
 
 #include <algorithm>
 #include <cmath>
@@ -144,7 +145,7 @@ double MazeSolver::distance_to_vest(const emu::MazeLevel& level, double x, doubl
 }
 
 std::optional<std::vector<int>> MazeSolver::plan(emu::Env& env, std::uint64_t /*seed*/, Rng& rng) {
-  auto* maze = dynamic_cast<emu::MazeEnv*>(&core_of(env));
+  auto* maze = dynamic_cast<emu::MazeEnv*>(&emu::innermost(env));
   if (maze == nullptr) throw_invalid_argument("maze solver: env '" + env.spec().name + "' is not a maze");
   const emu::MazeLevel& level = maze->level();
   const Field& f = field_for(level);

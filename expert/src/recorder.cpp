@@ -1,4 +1,5 @@
 #include "xacktr/expert/recorder.h"
+#include "xacktr/emu/wrapper.h"
 
 #include "xacktr/core/error.h"
 #include "xacktr/expert/dataset_io.h"
@@ -25,7 +26,8 @@ void Recorder::capture_observation() {
   const std::size_t i = current_.steps();
   if (i % dataset_.meta.frame_hash_interval_steps == 0)
     current_.frame_hashes.push_back(observation_hash(env_->frame()));
-  if (i % dataset_.meta.checkpoint_interval_steps == 0) current_.core_snapshots.push_back(core_of(*env_).snapshot());
+  if (i % dataset_.meta.checkpoint_interval_steps == 0)
+    current_.core_snapshots.push_back(emu::innermost(*env_).snapshot());
 }
 
 emu::StepResult Recorder::step(int action) {

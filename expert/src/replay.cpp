@@ -73,18 +73,6 @@ std::unique_ptr<emu::Env> make_dataset_env(const DatasetMeta& meta, const std::s
   return env;
 }
 
-emu::Env& core_of(emu::Env& env) noexcept {
-  emu::Env* e = &env;
-  while (auto* w = dynamic_cast<emu::EnvWrapper*>(e)) e = &w->inner();
-  return *e;
-}
-
-const emu::Env& core_of(const emu::Env& env) noexcept {
-  const emu::Env* e = &env;
-  while (const auto* w = dynamic_cast<const emu::EnvWrapper*>(e)) e = &w->inner();
-  return *e;
-}
-
 void replay_trajectory(emu::Env& env, const DatasetMeta& meta, const Trajectory& t, std::size_t index,
                        const std::string& source, const ObservationVisitor& visit) {
   const auto fail = [&](std::size_t step, const std::string& problem) {
@@ -96,7 +84,7 @@ void replay_trajectory(emu::Env& env, const DatasetMeta& meta, const Trajectory&
   const std::size_t k_interval = meta.checkpoint_interval_steps;
   std::size_t next_hash = 0;
   std::vector<std::uint8_t> snapshot;
-  const emu::Env& core = core_of(env);
+  const emu::Env& core = emu::innermost(env);
   env.reset(t.seed);
   for (std::size_t i = 0;; ++i) {
     if (next_hash < hashed.size() && hashed[next_hash] == i) {

@@ -8,22 +8,14 @@
 #include "xacktr/emu/wrapper.h"
 
 namespace xacktr::runtime {
-namespace {
-
-const emu::Env& innermost(const emu::Env& env) {
-  const emu::Env* e = &env;
-  while (const auto* w = dynamic_cast<const emu::EnvWrapper*>(e)) e = &w->inner();
-  return *e;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 VisitCounter::VisitCounter(const emu::Env& env) {
   const emu::EnvSpec& spec = env.spec();
   const int room = emu::info_index(spec, "room");
   const int x = emu::info_index(spec, "x");
   const int y = emu::info_index(spec, "y");
-  if (const auto* maze = dynamic_cast<const emu::MazeEnv*>(&innermost(env)); maze != nullptr && x >= 0 && y >= 0) {
+  if (const auto* maze = dynamic_cast<const emu::MazeEnv*>(&emu::innermost(env)); maze != nullptr && x >= 0 && y >= 0) {
     kind_ = VisitKind::kMazeCells;
     x_index_ = static_cast<std::size_t>(x);
     y_index_ = static_cast<std::size_t>(y);

@@ -5,6 +5,7 @@
 #include "xacktr/core/error.h"
 #include "xacktr/emu/maze_env.h"
 #include "xacktr/emu/maze_physics.h"
+#include "xacktr/emu/wrapper.h"
 #include "xacktr/expert/dataset_io.h"
 #include "xacktr/expert/maze_solver.h"
 #include "xacktr/expert/replay.h"
@@ -31,7 +32,7 @@ void solve_and_check(const std::string& env_name, int episodes) {
   std::size_t at_vest = 0;
   const auto verified = verify_dataset(d, "maze.xexp", [&](std::size_t t, std::size_t obs, const emu::Env& env) {
     if (obs != d.trajectories[t].steps()) return;
-    const auto& maze = dynamic_cast<const emu::MazeEnv&>(core_of(env));
+    const auto& maze = dynamic_cast<const emu::MazeEnv&>(emu::innermost(env));
     if (emu::maze_touches_vest(maze.level(), maze.pose())) ++at_vest;
   });
   EXPECT_EQ(verified.trajectories, static_cast<std::size_t>(episodes));
@@ -114,7 +115,7 @@ TEST(ExpertMazeSolver, RejectsOtherEnvs) {
   auto env = emu::make_preprocessed(emu::make_env("maze:my-way-home"), emu::PreprocessConfig{});
   Rng rng(1);
   EXPECT_NO_THROW((void)solver.plan(*env, 1, rng));
-  EXPECT_GT(solver.distance_to_vest(dynamic_cast<emu::MazeEnv&>(core_of(*env)).level(), 100, 100), -2.0);
+  EXPECT_GT(solver.distance_to_vest(dynamic_cast<emu::MazeEnv&>(emu::innermost(*env)).level(), 100, 100), -2.0);
 }
 
 }  // namespace

@@ -47,4 +47,9 @@ class EnvWrapper : public Env {
   std::string snapshot_name_;
 };
 
+// The core under a chain of wrappers (`env` itself when it is not a wrapper): the env whose
+// snapshots expert trajectories store and whose frames a person wants to see.
+[[nodiscard]] Env& innermost(Env& env) noexcept;
+[[nodiscard]] const Env& innermost(const Env& env) noexcept;
+
 }  // namespace xacktr::emu

@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "xacktr/emu/wrapper.h"
 #include "xacktr/expert/replay.h"
 #include "xacktr/expert/trajectory.h"
 
@@ -23,7 +24,7 @@ class Recorder {
   // The preprocessed env (what the agent sees) and its core (what a person wants to look at).
   // Read-only: stepping them behind the recorder's back would desynchronize the trajectory.
   [[nodiscard]] const emu::Env& env() const noexcept { return *env_; }
-  [[nodiscard]] const emu::Env& core() const noexcept { return core_of(*env_); }
+  [[nodiscard]] const emu::Env& core() const noexcept { return emu::innermost(*env_); }
   [[nodiscard]] const DatasetMeta& meta() const noexcept { return dataset_.meta; }
 
   // Resets the env with `seed` and starts a new trajectory (an unfinished one is discarded).

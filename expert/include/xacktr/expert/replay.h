@@ -31,10 +31,6 @@ using EnvMaker = std::function<std::unique_ptr<emu::Env>(std::string_view name, 
 [[nodiscard]] std::unique_ptr<emu::Env> make_dataset_env(const DatasetMeta& meta, const std::string& source,
                                                          const EnvMaker& maker = {});
 
-// The innermost env of a wrapper chain (the core whose snapshots trajectories store).
-[[nodiscard]] emu::Env& core_of(emu::Env& env) noexcept;
-[[nodiscard]] const emu::Env& core_of(const emu::Env& env) noexcept;
-
 // Called once per observation index 0..steps() after it was checked; `env` shows observation
 // `obs_index` (env.frame()) and may be read or snapshotted, not stepped.
 using ObservationVisitor = std::function<void(std::size_t obs_index, const emu::Env& env)>;
