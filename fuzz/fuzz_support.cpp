@@ -50,6 +50,13 @@ void property_failed(std::string_view harness, std::string_view what) {
   std::abort();
 }
 
+bool is_printable_message(std::string_view message) noexcept {
+  return std::all_of(message.begin(), message.end(), [](char c) {
+    const auto u = static_cast<unsigned char>(c);
+    return (u >= 0x20 && u <= 0x7e) || c == '\n' || c == '\t';
+  });
+}
+
 void check_same_bytes(std::span<const std::uint8_t> got, std::span<const std::uint8_t> want, std::string_view harness,
                       std::string_view what) {
   if (std::equal(got.begin(), got.end(), want.begin(), want.end())) return;

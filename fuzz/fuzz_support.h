@@ -43,6 +43,9 @@ inline void check(bool holds, std::string_view harness, std::string_view what) {
 void check_same_bytes(std::span<const std::uint8_t> got, std::span<const std::uint8_t> want, std::string_view harness,
                       std::string_view what);
 
+// Whether a message is printable ASCII (tabs and newlines allowed): no raw input bytes in it.
+[[nodiscard]] bool is_printable_message(std::string_view message) noexcept;
+
 // Runs `parse`; true when it accepted the input, false when it threw Error(kBadInput). Every other
 // outcome (another Error kind, std::bad_alloc, any other exception) is a finding.
 template <typename Parse>
@@ -53,6 +56,7 @@ bool accepted(std::string_view harness, Parse&& parse) {
   } catch (const Error& e) {
     if (e.kind() != ErrorKind::kBadInput) property_failed(harness, std::string("not a bad-input error: ") + e.what());
     check(*e.what() != '\0', harness, "a rejection without a message");
+    check(is_printable_message(e.what()), harness, std::string("a rejection message with raw bytes: ") + e.what());
     return false;
   }
 }

@@ -25,9 +25,8 @@ int main(int argc, char** argv) {
     const std::string name = argv[1];
     const auto subs = app.get_subcommands([&](CLI::App* sub) { return sub->get_name() == name; });
     if (subs.empty()) {
-      std::string shown;
-      for (const char c : name) shown += (c >= 0x20 && c < 0x7f) ? c : '?';  // never raw bytes on a terminal
-      std::fprintf(stderr, "xacktr: error: unknown subcommand '%s' (xacktr --help lists them)\n", shown.c_str());
+      std::fprintf(stderr, "xacktr: error: unknown subcommand '%s' (xacktr --help lists them)\n",
+                   xacktr::printable(name).c_str());
       return static_cast<int>(xacktr::ExitCode::kUsage);
     }
   }

@@ -11,13 +11,7 @@ namespace {
 
 constexpr std::array<char, 4> kMagic = {'X', 'A', 'K', 'T'};
 
-std::string kind_text(std::span<const char, 4> kind) {
-  std::string out;
-  for (char c : kind) {
-    out += (c >= 32 && c < 127) ? c : '?';
-  }
-  return out;
-}
+std::string kind_text(std::span<const char, 4> kind) { return printable({kind.data(), kind.size()}); }
 
 }  // namespace
 

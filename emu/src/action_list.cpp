@@ -33,12 +33,8 @@ std::vector<int> parse_action_list(std::string_view text, const std::string& sou
     const std::string_view token = line.substr(first, last - first + 1);
     const int action = action_of(token, spec);
     if (action < 0) {
-      std::string shown(token.substr(0, 64));
-      for (char& c : shown) {
-        if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e) c = '?';
-      }
       throw_bad_input(source + ":" + std::to_string(line_number),
-                      "'" + shown + "' is not an action of " + spec.name + " (0.." +
+                      "'" + std::string(token.substr(0, 64)) + "' is not an action of " + spec.name + " (0.." +
                           std::to_string(spec.action_names.size() - 1) + " or a name)");
     }
     actions.push_back(action);

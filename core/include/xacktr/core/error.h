@@ -3,6 +3,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace xacktr {
 
@@ -30,6 +31,11 @@ class Error : public std::runtime_error {
   ErrorKind kind_;
 };
 
+// Text as a message may show it: every byte outside printable ASCII (0x20..0x7e) becomes '?', so
+// no message puts raw bytes of a damaged file on a terminal.
+[[nodiscard]] std::string printable(std::string_view text);
+
+// The problem is passed through printable(); the source (a path the user gave) is not.
 [[noreturn]] void throw_bad_input(const std::string& source, const std::string& problem);
 [[noreturn]] void throw_invalid_argument(const std::string& message);
 [[noreturn]] void throw_io(const std::string& path, const std::string& problem);
