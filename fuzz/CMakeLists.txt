@@ -2,7 +2,8 @@
 # XACKTR_SANITIZER=fuzzer: every library compiled with -fsanitize=fuzzer-no-link,address,undefined).
 # fuzz_seeds writes their seed corpora from the real content; scripts/fuzz.sh runs them all.
 add_library(xacktr_fuzz_support STATIC fuzz_support.cpp)
-target_include_directories(xacktr_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(xacktr_fuzz_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                           PRIVATE ${PROJECT_SOURCE_DIR}/tests/kfac)  # kfac_test_util.h: random rows
 target_link_libraries(xacktr_fuzz_support PUBLIC xacktr::emu xacktr::kfac xacktr::nn)
 
 # xacktr_add_fuzzer(<name> DEPS <targets>...): fuzz/<name>.cpp linked with libFuzzer's main.

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "kfac_test_util.h"
 #include "xacktr/core/binary_io.h"
 #include "xacktr/core/format_header.h"
 #include "xacktr/core/hash.h"
@@ -184,19 +185,9 @@ kfac::KfacConfig kfac_config() {
   return c;
 }
 
-namespace {
-
-kfac::RowMatrixXf random_rows(Rng& rng, Eigen::Index rows, Eigen::Index cols, float scale) {
-  kfac::RowMatrixXf m(rows, cols);
-  for (Eigen::Index i = 0; i < rows; ++i) {
-    for (Eigen::Index j = 0; j < cols; ++j) m(i, j) = scale * static_cast<float>(rng.normal());
-  }
-  return m;
-}
-
-}  // namespace
-
 std::unique_ptr<kfac::KfacOptimizer> trained_kfac(int updates) {
+  using kfac::testing::random_inputs;
+  using kfac::testing::random_rows;
   const std::vector<kfac::LayerShape> layers = kfac_layers();
   auto opt = std::make_unique<kfac::KfacOptimizer>(layers, kfac_config());
   Rng rng(41);
@@ -207,9 +198,8 @@ std::unique_ptr<kfac::KfacOptimizer> trained_kfac(int updates) {
   for (int u = 0; u < updates; ++u) {
     for (std::size_t i = 0; i < layers.size(); ++i) {
       const Eigen::Index rows = static_cast<Eigen::Index>(batch) * layers[i].spatial_locations;
-      kfac::RowMatrixXf a = random_rows(rng, rows, layers[i].in_with_bias, 1.0F);
-      a.col(layers[i].in_with_bias - 1).setOnes();
-      (void)opt->accumulate_statistics(static_cast<int>(i), a, random_rows(rng, rows, layers[i].out, 0.3F), batch);
+      (void)opt->accumulate_statistics(static_cast<int>(i), random_inputs(rng, rows, layers[i].in_with_bias),
+                                       random_rows(rng, rows, layers[i].out, 0.3F), batch);
     }
     std::vector<kfac::RowMatrixXf> grads;
     std::vector<kfac::ConstMatrixView> g;
@@ -217,7 +207,7 @@ std::unique_ptr<kfac::KfacOptimizer> trained_kfac(int updates) {
     grads.reserve(layers.size());
     g.reserve(layers.size());
     w.reserve(layers.size());
-    for (const auto& l : layers) grads.push_back(random_rows(rng, l.out, l.in_with_bias, 1.0F));
+    for (const auto& l : layers) grads.push_back(random_rows(rng, l.out, l.in_with_bias));
     for (std::size_t i = 0; i < layers.size(); ++i) {
       g.emplace_back(grads[i].data(), grads[i].rows(), grads[i].cols());
       w.emplace_back(weights[i].data(), weights[i].rows(), weights[i].cols());
