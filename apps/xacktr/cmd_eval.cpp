@@ -1,4 +1,5 @@
-// xacktr eval RUN_DIR [--episodes N] [--greedy] [--video out.avi] [--visits visits.png]
+// xacktr eval RUN_DIR|MODEL_DIR [--episodes N] [--greedy] [--video out.avi] [--visits visits.png]
+// xacktr export RUN_DIR --out MODEL_DIR
 // xacktr plot RUN_DIR --out curve.png
 #include <cstdio>
 #include <map>
@@ -82,7 +83,8 @@ void run_eval(const EvalArgs& a) {
 void add_eval_command(CLI::App& app) {
   auto a = std::make_shared<EvalArgs>();
   auto* cmd = app.add_subcommand("eval", "Evaluate a run's policy: returns, a video, a room-visit map");
-  cmd->add_option("run_dir", a->run_dir, "Run folder (config.json + checkpoint.xckpt)")
+  cmd->add_option("run_dir", a->run_dir,
+                  "Run folder (config.json + checkpoint.xckpt) or model folder (xacktr export; e.g. models/...)")
       ->required()
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--episodes", a->episodes, "Episodes")->check(CLI::Range(1, 10000));
@@ -91,6 +93,19 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--video", a->video, "AVI of episode 0 (MJPG)");
   cmd->add_option("--visits", a->visits, "PNG room-visit map (envs with a 'room' info)");
   cmd->callback([a] { run_eval(*a); });
+}
+
+void add_export_command(CLI::App& app) {
+  auto run_dir = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto* cmd = app.add_subcommand(
+      "export", "Write a run's final policy as a model folder (a few MB) that xacktr eval loads without the run");
+  cmd->add_option("run_dir", *run_dir, "Run folder")->required()->check(CLI::ExistingDirectory);
+  cmd->add_option("--out", *out, "Model folder to write (config.json, policy.xckpt, model.json)")->required();
+  cmd->callback([run_dir, out] {
+    runtime::export_run_model(*run_dir, *out);
+    std::printf("wrote %s (config.json, policy.xckpt, model.json)\n", out->c_str());
+  });
 }
 
 void add_plot_command(CLI::App& app) {

@@ -12,6 +12,7 @@ void add_render_command(CLI::App& app);
 void add_play_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
+void add_export_command(CLI::App& app);
 void add_plot_command(CLI::App& app);
 void add_expert_command(CLI::App& app);
 void add_metrics_command(CLI::App& app);

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   xacktr::cli::add_play_command(app);
   xacktr::cli::add_train_command(app);
   xacktr::cli::add_eval_command(app);
+  xacktr::cli::add_export_command(app);
   xacktr::cli::add_plot_command(app);
   xacktr::cli::add_expert_command(app);
   xacktr::cli::add_metrics_command(app);

@@ -1,6 +1,5 @@
 #include "train_checkpoint.h"
 
-#include <cmath>
 #include <limits>
 #include <string>
 
@@ -45,16 +44,10 @@ void check_resumable(const std::filesystem::path& path, std::uint32_t version) {
   }
 }
 
-double finite(ByteReader& r, const char* what) {
-  const auto v = r.get<double>();
-  if (!std::isfinite(v)) r.fail(std::string(what) + " is not finite");
-  return v;
-}
-
 }  // namespace
 
 void save_run_state(const std::filesystem::path& path, const nn::Architecture& arch, const Learner& learner,
-                    const ActorPool& pool, const RunBook& book) {
+                    const ExperienceSource& source, const RunBook& book) {
   std::vector<std::uint8_t> out;
   const auto at = begin_format(out, "TRUN", kRunStateVersion, arch.hash());
   ByteWriter w(out);
@@ -69,22 +62,7 @@ void save_run_state(const std::filesystem::path& path, const nn::Architecture& a
   for (double v : book.recent_returns) w.put(v);
   put_rng(w, book.action_rng);
   put_rng(w, book.expert_rng);
-  w.put(static_cast<std::uint32_t>(pool.size()));
-  const std::vector<ActorPool::EnvCounters> counters = pool.counters();
-  std::vector<std::uint8_t> snap;
-  for (int i = 0; i < pool.size(); ++i) {
-    const auto& c = counters[static_cast<std::size_t>(i)];
-    w.put(c.episodes);
-    w.put(c.episode_return);
-    w.put(static_cast<std::int32_t>(c.episode_length));
-    w.put(static_cast<std::uint32_t>(c.visited.size()));
-    for (const std::uint32_t key : c.visited) w.put(key);
-    snap.clear();
-    pool.env(i).snapshot_into(snap);
-    w.put(static_cast<std::uint32_t>(snap.size()));
-    w.put_bytes(snap);
-  }
-  for (const auto& rng : book.reset_rngs) put_rng(w, rng);
+  source.save_state(w);
   finish_format(out, at);
   std::filesystem::create_directories(path.parent_path());
   write_file_atomic(path, out);
@@ -94,8 +72,8 @@ void check_run_state(const std::filesystem::path& path, const nn::Architecture& 
   check_resumable(path, open_run(path, &arch).version);
 }
 
-void load_run_state(const std::filesystem::path& path, const nn::Architecture& arch, Learner& learner, ActorPool& pool,
-                    RunBook& book) {
+void load_run_state(const std::filesystem::path& path, const nn::Architecture& arch, Learner& learner,
+                    ExperienceSource& source, RunBook& book) {
   const OpenedRun run = open_run(path, &arch);
   check_resumable(path, run.version);
   ByteReader r(std::span(run.bytes).subspan(run.payload_offset, run.payload_size), path.string());
@@ -117,31 +95,11 @@ void load_run_state(const std::filesystem::path& path, const nn::Architecture& a
   loaded.frames = r.get_in_range<std::int64_t>(0, kMax, "frame count");
   loaded.episodes = r.get_in_range<std::int64_t>(0, kMax, "episode count");
   const auto window = r.get_in_range<std::uint32_t>(0, kReturnWindow, "return window");
-  for (std::uint32_t i = 0; i < window; ++i) loaded.recent_returns.push_back(finite(r, "recent return"));
+  for (std::uint32_t i = 0; i < window; ++i) loaded.recent_returns.push_back(r.get_finite<double>("recent return"));
   loaded.action_rng = get_rng(r);
   loaded.expert_rng = get_rng(r);
-  const auto envs = static_cast<std::uint32_t>(pool.size());
-  const auto n = r.get_in_range<std::uint32_t>(envs, envs, "env count");
-  std::vector<ActorPool::EnvCounters> counters(n);
-  for (std::uint32_t i = 0; i < n; ++i) {
-    auto& c = counters[i];
-    c.episodes = r.get_in_range<std::int64_t>(0, kMax, "env episode count");
-    c.episode_return = finite(r, "env episode return");
-    c.episode_length = r.get_in_range<std::int32_t>(0, std::numeric_limits<std::int32_t>::max(), "env episode length");
-    const std::uint32_t space = pool.visits(static_cast<int>(i)).key_space();
-    const auto visited = r.get_in_range<std::uint32_t>(0, space, "visited places");
-    for (std::uint32_t k = 0; k < visited; ++k) {
-      const auto key = r.get_in_range<std::uint32_t>(c.visited.empty() ? 0 : c.visited.back() + 1,
-                                                     space == 0 ? 0 : space - 1, "visited place");
-      c.visited.push_back(key);
-    }
-    const auto size = r.get<std::uint32_t>();
-    pool.env(static_cast<int>(i)).restore(r.get_bytes(size, "env snapshot"));
-  }
-  loaded.reset_rngs.reserve(book.reset_rngs.size());
-  for (std::size_t i = 0; i < book.reset_rngs.size(); ++i) loaded.reset_rngs.push_back(get_rng(r));
+  source.load_state(r);
   r.expect_end();
-  pool.set_counters(counters);
   book = std::move(loaded);
 }
 

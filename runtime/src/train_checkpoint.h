@@ -10,7 +10,7 @@
 
 #include "xacktr/core/rng.h"
 #include "xacktr/nn/architecture.h"
-#include "xacktr/runtime/actor_pool.h"
+#include "xacktr/runtime/experience_source.h"
 #include "xacktr/runtime/learner.h"
 
 namespace xacktr::runtime::detail {
@@ -23,7 +23,8 @@ inline constexpr std::uint32_t kOldestResumableVersion = 2;
 inline constexpr std::uint32_t kOldestModelVersion = 1;
 inline constexpr std::size_t kReturnWindow = 100;
 
-// The trainer's bookkeeping that a checkpoint carries besides the learner and the envs.
+// The trainer's bookkeeping that a checkpoint carries besides the learner and the experience
+// source (the envs).
 struct RunBook {
   std::int64_t update = 0;  // completed updates == parameter version
   std::int64_t frames = 0;
@@ -31,13 +32,12 @@ struct RunBook {
   std::deque<double> recent_returns;  // at most kReturnWindow
   Rng action_rng;
   Rng expert_rng;
-  std::vector<Rng> reset_rngs;  // per env, for expert state resets (empty without them)
 };
 
 // Writes the whole state atomically (write_file_atomic). Between updates only: the learner
 // thread must not be running an update.
 void save_run_state(const std::filesystem::path& path, const nn::Architecture& arch, const Learner& learner,
-                    const ActorPool& pool, const RunBook& book);
+                    const ExperienceSource& source, const RunBook& book);
 
 // Checks `path` as a checkpoint of `arch` (header, size, checksum, content hash, version) without
 // restoring anything: the Trainer calls it before it builds envs and the learner, so a damaged
@@ -45,11 +45,11 @@ void save_run_state(const std::filesystem::path& path, const nn::Architecture& a
 void check_run_state(const std::filesystem::path& path, const nn::Architecture& arch);
 
 // Restores what save_run_state wrote into a freshly built trainer's parts (same architecture,
-// env count and env kinds). Error(kBadInput) naming `path` for a damaged, foreign or old-version
+// source). Error(kBadInput) naming `path` for a damaged, foreign or old-version
 // file; Error(kIo) when it cannot be read. On failure the parts may be partly restored: the
 // caller (the Trainer constructor) then throws away the whole trainer.
-void load_run_state(const std::filesystem::path& path, const nn::Architecture& arch, Learner& learner, ActorPool& pool,
-                    RunBook& book);
+void load_run_state(const std::filesystem::path& path, const nn::Architecture& arch, Learner& learner,
+                    ExperienceSource& source, RunBook& book);
 
 // The parameters of a checkpoint whose network must be `arch` (its text and hash);
 // Error(kBadInput) naming `path` otherwise.

@@ -41,6 +41,27 @@ if grep -q "2 envs x 20 steps, 640 frames" "$work/out.txt" && grep -q "done: 4 u
 else
   echo "FAIL: resume did not continue the 2-env run"; cat "$work/out.txt"; failures=$((failures + 1))
 fi
+# A model folder evaluates exactly as its run: the same returns and lengths on the same seed.
+expect_rc 0 "export" "$xacktr" export "$work/run" --out "$work/model"
+expect_rc 0 "eval the run" "$xacktr" eval "$work/run" --episodes 2 --seed 99
+grep '^episode' "$work/out.txt" >"$work/run-episodes.txt"
+expect_rc 0 "eval the model" "$xacktr" eval "$work/model" --episodes 2 --seed 99
+if [ -s "$work/run-episodes.txt" ] && grep '^episode' "$work/out.txt" | cmp -s - "$work/run-episodes.txt" &&
+  [ "$(stat -c %s "$work/model/policy.xckpt")" -lt "$(stat -c %s "$work/run/checkpoint.xckpt")" ]; then
+  echo "ok: the exported model evaluates as its run and is smaller"; passes=$((passes + 1))
+else
+  echo "FAIL: exported model"; cat "$work/out.txt" "$work/run-episodes.txt"; failures=$((failures + 1))
+fi
+# The shipped models (models/README.md) still load and play their games: a change to a level
+# or cartridge that invalidates them fails here until they are retrained and exported again.
+models=$(cd "$(dirname "$0")/../../models" && pwd)
+for model in "$models"/*/; do
+  expect_rc 0 "shipped model $(basename "$model")" "$xacktr" eval "$model" --episodes 1 --seed 9001
+done
+expect_rc 2 "export into the run folder" "$xacktr" export "$work/run" --out "$work/run"
+printf 'junk' >"$work/model/policy.xckpt"
+expect_rc 3 "damaged model" "$xacktr" eval "$work/model" --episodes 1
+grep -q "policy.xckpt" "$work/out.txt" || { echo "FAIL: damaged model message"; failures=$((failures + 1)); }
 # The video holds one frame per agent step of episode 0: the AVI headers say so (avih
 # dwTotalFrames, strh dwLength) and the file holds that many JPEG images (start-of-image markers;
 # 0xFFD8 cannot occur inside JPEG entropy-coded data).

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <span>
@@ -73,6 +74,15 @@ class ByteReader {
       fail_at(at, std::string(what) + " out of range: " + std::to_string(value) + " (allowed " + std::to_string(lo) +
                       ".." + std::to_string(hi) + ")");
     }
+    return value;
+  }
+  // Reads a floating-point value and rejects NaN and infinities.
+  template <typename T>
+  requires std::is_floating_point_v<T>
+  [[nodiscard]] T get_finite(std::string_view what) {
+    const std::size_t at = pos_;
+    const T value = get<T>();
+    if (!std::isfinite(value)) fail_at(at, std::string(what) + " is not finite");
     return value;
   }
   [[nodiscard]] std::span<const std::uint8_t> get_bytes(std::size_t n, std::string_view what = "bytes") {

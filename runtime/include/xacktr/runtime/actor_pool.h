@@ -31,23 +31,10 @@
 #include <vector>
 
 #include "xacktr/emu/env.h"
+#include "xacktr/runtime/episode_record.h"
 #include "xacktr/runtime/visit_counter.h"
 
 namespace xacktr::runtime {
-
-struct EpisodeRecord {
-  int env_index = 0;
-  std::int64_t episode_index = 0;  // per env, from 0
-  double episode_return = 0.0;
-  int length_steps = 0;  // agent steps
-  bool truncated = false;
-  // Distinct rooms or maze cells the episode visited, its first observation included
-  // (VisitCounter, visit_counter.h; 0 for an env with neither).
-  int cells_visited = 0;
-  // The run's frame counter when the episode ended: all envs' raw frames acted so far. Filled in
-  // by the Trainer; 0 from a bare ActorPool.
-  std::int64_t frames = 0;
-};
 
 struct ActorPoolOptions {
   int threads = 1;         // actor threads; 0 = step on the driving thread

@@ -1,17 +1,18 @@
-// Expert-augmented ACKTR training (paper, Algorithm 1) on N envs with three kinds of threads:
-//   - actor threads (ActorPool): step slices of the envs with the preprocessing wrappers and
-//     write observations into one batch buffer;
-//   - the inference thread (the thread that calls run()): runs the policy forward at batch N on
-//     that buffer in place, samples actions, fills a Rollout of T steps;
+// Expert-augmented ACKTR training (paper, Algorithm 1) on N envs with two kinds of threads of
+// its own, plus whatever the experience source uses:
+//   - the inference thread (the thread that calls run()): asks the ExperienceSource
+//     (experience_source.h) for one rollout of T steps per update, acting with its copy of the
+//     policy at batch N; the default source, ActorPoolSource, steps in-process envs on actor
+//     threads that write observations straight into the rollout;
 //   - the learner thread: takes completed rollouts from an SPSC ring, merges an expert
-//     minibatch, computes the gradients and the K-FAC update (Learner) and publishes the new
-//     parameters through a ParameterChannel; it hands the rollout buffer back through a second
-//     SPSC ring.
-// Modes: kSynchronous — rollout k is acted with exactly parameter version k (the paper's
-// synchronous A2C/ACKTR): a run is bit-for-bit reproducible from its seed whatever the number of
-// actor threads, and resuming from a checkpoint continues bit-for-bit. kPipelined — rollout k is
-// acted with version k-1 or newer while the learner works on rollout k-1 (policy lag at most one
-// update), for throughput.
+//     minibatch, computes the gradients and the optimizer's update (Learner) and publishes the
+//     new parameters through a ParameterChannel; it hands the rollout buffer back through a
+//     second SPSC ring.
+// Modes, chosen once as the policy lag the run loop allows: kSynchronous — rollout k is acted
+// with exactly parameter version k (the paper's synchronous A2C/ACKTR): a run is bit-for-bit
+// reproducible from its seed whatever the number of actor threads, and resuming from a
+// checkpoint continues bit-for-bit. kPipelined — rollout k is acted with version k-1 or newer
+// while the learner works on rollout k-1 (policy lag at most one update), for throughput.
 // Threading: construct, run() and the accessors from one thread; stop() from any thread or a
 // signal handler (it only stores an atomic flag).
 #pragma once
@@ -25,11 +26,16 @@
 #include <vector>
 
 #include "xacktr/nn/architecture.h"
+#include "xacktr/runtime/experience_source.h"
 #include "xacktr/runtime/expert_source.h"
+#include "xacktr/runtime/run_model.h"
 #include "xacktr/runtime/train_config.h"
 #include "xacktr/runtime/training_log.h"
 
 namespace xacktr::runtime {
+namespace detail {
+struct TrainerParts;
+}  // namespace detail
 
 struct TrainProgress {
   std::int64_t update = 0;
@@ -45,15 +51,15 @@ struct TrainProgress {
 // benchmark. The inference thread's parts (acting, inference, waiting) do not overlap; the rest of
 // its wall time is bookkeeping (rollout writes, logging, checkpoints, evaluations).
 struct TimeBreakdown {
-  double acting = 0;               // inference thread: inside ActorPool::step (waiting for the actor threads; with
-                                   // 0 actor threads, stepping the envs itself)
+  double acting = 0;               // inference thread: env steps (ExperienceSource::stepping_seconds: waiting
+                                   // for the actor threads; with 0 actor threads, stepping the envs itself)
   double inference = 0;            // inference thread: policy forward + action sampling, and the bootstrap values
   double waiting = 0;              // inference thread: waiting for parameters or a free rollout buffer
   double learner = 0;              // learner thread: updates
   double learner_idle = 0;         // learner thread: waiting for rollouts
   double emulation = 0;            // actor threads: stepping the envs (emulation + preprocessing + resets), summed
-  std::vector<double> actor_busy;  // the same per actor thread (0 actor threads: one entry, the inference
-                                   // thread's stepping, which is then also part of `acting`)
+  std::vector<double> actor_busy;  // the same per actor thread (ExperienceSource::busy_seconds; 0 actor threads:
+                                   // one entry, the inference thread's stepping, which is then also in `acting`)
   double wall = 0;
 };
 
@@ -90,12 +96,17 @@ struct TrainerHooks {
   std::function<std::unique_ptr<emu::Env>(int env_index)> make_core_env;
   // Expert minibatches; default: load config.expert_path (none when empty).
   std::unique_ptr<ExpertSource> expert_source;
+  // The run's rollouts: a source of config.num_envs envs whose observations are make_core_env's
+  // under config.preprocess (else the Trainer throws Error(kInvalidArgument)); it must carry its
+  // whole state in save_state for checkpoints. Default: an ActorPoolSource of config.num_envs
+  // envs from make_core_env, with expert state resets when the config asks for them.
+  std::function<std::unique_ptr<ExperienceSource>(const TrainConfig&)> make_experience_source;
   // Called on the inference thread after every logged update.
   std::function<void(const ProgressRow&)> on_progress;
   // Called on the inference thread after on_progress, with the health of the same update.
   std::function<void(const HealthReport&)> on_health;
   // Called on the inference thread for every finished training episode.
-  std::function<void(const struct EpisodeRecord&)> on_episode;
+  std::function<void(const EpisodeRecord&)> on_episode;
 };
 
 class Trainer {
@@ -127,21 +138,11 @@ class Trainer {
   void save_checkpoint() const;
 
  private:
-  struct Impl;
   TrainConfig config_;
-  std::unique_ptr<Impl> impl_;
+  std::unique_ptr<detail::TrainerParts> impl_;
   bool resuming_ = false;  // constructed from a checkpoint (there is one on disk)
   std::atomic<bool> stop_requested_{false};
   TimeBreakdown breakdown_;
 };
-
-// The trained policy of a run folder: its config.json and the parameters of checkpoint.xckpt.
-struct RunModel {
-  TrainConfig config;
-  nn::Architecture architecture;
-  std::vector<float> params;
-};
-// Error(kBadInput/kIo) naming the file when the folder has no usable config or checkpoint.
-[[nodiscard]] RunModel load_run_model(const std::filesystem::path& run_dir);
 
 }  // namespace xacktr::runtime
