@@ -14,11 +14,17 @@ option(XACKTR_BUILD_BENCH "Build the bench/ programs" ON)
 option(XACKTR_BUILD_APPS "Build the xacktr command-line tool" ON)
 option(XACKTR_NATIVE "Tune for the build machine (-march=native); off for portable binaries" OFF)
 option(XACKTR_BUILD_FUZZ "Build the fuzz/ libFuzzer harnesses (needs clang and XACKTR_SANITIZER=fuzzer)" OFF)
+# The Python module needs position-independent static libraries; sanitizer builds skip it (a
+# sanitizer runtime would have to be preloaded into the interpreter).
+option(XACKTR_BUILD_PYTHON "Build the Python package (python/, needs pybind11-dev) when not a sanitizer build" ON)
 set(XACKTR_SANITIZER "" CACHE STRING
     "Sanitizer build: '', 'address' (ASan+UBSan), 'thread' (TSan) or 'fuzzer' (libFuzzer coverage + ASan+UBSan, clang)")
 
 include(cmake/XacktrHelpers.cmake)
 xacktr_configure_toolchain_flags()
+if(XACKTR_BUILD_PYTHON AND XACKTR_SANITIZER STREQUAL "")
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -63,6 +69,9 @@ foreach(module_dir roms-free-levels nn kfac expert metrics runtime)
   endif()
 endforeach()
 
+if(XACKTR_BUILD_PYTHON AND XACKTR_SANITIZER STREQUAL "")
+  add_subdirectory(python)
+endif()
 if(XACKTR_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   add_subdirectory(apps)

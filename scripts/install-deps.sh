@@ -3,7 +3,7 @@
 # --test: also what only the test suite uses (the other BLAS/LAPACK alternatives, so that
 # scripts/blas-alternatives-smoke.sh runs xacktr under each; OpenBLAS's pthread variant then becomes
 # the system's default libblas.so.3 / liblapack.so.3, as numpy or PyTorch would make it) and clang
-# with its libFuzzer and sanitizer runtimes for the fuzz preset.
+# with its libFuzzer and sanitizer runtimes for the fuzz preset, and pytest for the Python package.
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
@@ -14,9 +14,10 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev
   libreaderwriterqueue-dev libconcurrentqueue-dev libboost-dev
+  python3-dev pybind11-dev python3-numpy
 )
 if [ "${1:-}" = --test ]; then
-  packages+=(libblas3 liblapack3 libopenblas0-pthread libblis4-serial clang-14 libclang-rt-14-dev)
+  packages+=(libblas3 liblapack3 libopenblas0-pthread libblis4-serial clang-14 libclang-rt-14-dev python3-pytest python3-torch)
 fi
 missing=()
 for p in "${packages[@]}"; do

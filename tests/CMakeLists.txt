@@ -19,3 +19,16 @@ if(TARGET xacktr)
                    ${CMAKE_CURRENT_BINARY_DIR}/cli_work)
   set_tests_properties(cli.end_to_end PROPERTIES TIMEOUT 600)
 endif()
+
+# The Python package (tests/python, pytest) when python/ built it. XACKTR_MODELS_DIR: the shipped
+# models; XACKTR_TOOL: the command-line tool, to compare the bindings with it.
+if(TARGET xacktr_python)
+  add_test(NAME python.pytest
+           COMMAND ${XACKTR_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set(python_env "PYTHONPATH=${XACKTR_PYTHON_DIR}" "XACKTR_MODELS_DIR=${PROJECT_SOURCE_DIR}/models"
+                 "XACKTR_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/python_work")
+  if(TARGET xacktr)
+    list(APPEND python_env "XACKTR_TOOL=$<TARGET_FILE:xacktr>")
+  endif()
+  set_tests_properties(python.pytest PROPERTIES TIMEOUT 900 ENVIRONMENT "${python_env}")
+endif()

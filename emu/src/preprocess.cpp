@@ -414,6 +414,13 @@ std::unique_ptr<Env> make_preprocessed(std::unique_ptr<Env> core, const Preproce
   if (c.noop_max < 0 || c.noop_max > 1000) throw_invalid_argument("noop_max must be 0..1000");
   if (c.max_episode_steps < 0) throw_invalid_argument("max_episode_steps must be >= 0");
   if ((c.width == 0) != (c.height == 0)) throw_invalid_argument("resize needs both width and height (or neither)");
+  if (c.width < 0 || c.width > 4096 || c.height < 0 || c.height > 4096) {
+    throw_invalid_argument("width and height must be 0 (no resize) or 1..4096");
+  }
+  if (c.frame_stack < 1 || c.frame_stack > 64) throw_invalid_argument("frame_stack must be 1..64");
+  if (!(c.sticky_action_prob >= 0.0 && c.sticky_action_prob <= 1.0)) {
+    throw_invalid_argument("sticky_action_prob must be in [0, 1]");
+  }
   if (c.frame_stack > 1 && !c.grayscale && core->spec().frame.channels != 1) {
     throw_invalid_argument("frame stacking needs grayscale frames");
   }

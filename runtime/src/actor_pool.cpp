@@ -93,6 +93,7 @@ void ActorPool::step_slice(int thread, std::span<const int> actions, std::uint8_
     c.episode_return += r.reward;
     ++c.episode_length;
     dones_[u] = r.terminal ? 1 : 0;
+    truncated_[u] = r.terminal && r.truncated ? 1 : 0;
     visits_[u].visit(*envs_[u]);
     if (r.terminal) {
       finished_scratch_[u] = {.env_index = i,

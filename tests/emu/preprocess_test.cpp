@@ -250,6 +250,12 @@ TEST(Preprocess, RejectsBadConfigurations) {
   bad = {};
   bad.sticky_action_prob = 1.5;
   EXPECT_THROW((void)make_preprocessed(std::make_unique<FakeEnv>(), bad), Error);
+  bad = {};
+  bad.frame_stack = 0;
+  EXPECT_THROW((void)make_preprocessed(std::make_unique<FakeEnv>(), bad), Error);
+  bad = {};
+  bad.width = -5;
+  EXPECT_THROW((void)make_preprocessed(std::make_unique<FakeEnv>(), bad), Error);
   EXPECT_THROW((void)make_preprocessed(nullptr, {}), Error);
 }
 

@@ -72,6 +72,8 @@ class ActorPool {
 
   [[nodiscard]] std::span<const float> rewards() const noexcept { return rewards_; }
   [[nodiscard]] std::span<const std::uint8_t> dones() const noexcept { return dones_; }
+  // 1 where the episode that ended on the last step ended by a time limit (dones()[i] is 1 too).
+  [[nodiscard]] std::span<const std::uint8_t> truncated() const noexcept { return truncated_; }
   // Episodes finished since the last call, in env order within each step.
   [[nodiscard]] std::vector<EpisodeRecord> take_finished_episodes();
 

@@ -1,0 +1,73 @@
+#!/usr/bin/env python3
+"""Behavioural cloning in PyTorch from an xacktr expert dataset: the Nature CNN trained with
+cross-entropy on the demonstrations' (observation, action) pairs, then evaluated on held-out
+episode seeds of the same game.
+
+    xacktr expert solve maze:my-way-home-very-sparse --episodes 66 --out expert.xexp
+    PYTHONPATH=build/release-native/python /usr/bin/python3 examples/python/bc_torch.py expert.xexp
+"""
+
+import argparse
+
+import numpy as np
+import torch
+from torch import nn
+
+import xacktr
+from ppo_torch import Agent
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("dataset")
+    p.add_argument("--epochs", type=int, default=10)
+    p.add_argument("--batch", type=int, default=256)
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--eval-episodes", type=int, default=20)
+    p.add_argument("--eval-seed", type=int, default=9001)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--torch-threads", type=int, default=1)
+    return p.parse_args(argv)
+
+
+def main(argv=None):
+    args = parse_args(argv)
+    torch.manual_seed(args.seed)
+    torch.set_num_threads(args.torch_threads)
+    ds = xacktr.ExpertDataset(args.dataset)
+    trajectories = list(ds)  # replays every demonstration once
+    obs = torch.tensor(np.concatenate([t["observations"][:-1] for t in trajectories]))
+    actions = torch.tensor(np.concatenate([t["actions"] for t in trajectories]))
+    agent = Agent(ds.meta["observation_shape"][0], ds.meta["num_actions"])
+    optimizer = torch.optim.Adam(agent.parameters(), lr=args.lr)
+    for epoch in range(args.epochs):
+        total = 0.0
+        for idx in torch.randperm(len(actions)).split(args.batch):
+            loss = nn.functional.cross_entropy(agent(obs[idx])[0], actions[idx])
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            total += loss.item() * len(idx)
+        print(f"epoch {epoch + 1}/{args.epochs}: loss {total / len(actions):.4f} over {len(actions)} steps", flush=True)
+
+    env = xacktr.make(ds.meta["env_id"], seed=args.eval_seed)
+    returns = []
+    for episode in range(args.eval_episodes):
+        o, _ = env.reset() if episode else env.reset(seed=args.eval_seed)
+        total, done = 0.0, False
+        while not done:
+            with torch.no_grad():
+                logits = agent(torch.tensor(o)[None])[0]
+            a = int(torch.distributions.Categorical(logits=logits).sample())
+            o, r, terminated, truncated, _ = env.step(a)
+            total += r
+            done = terminated or truncated
+        returns.append(total)
+    scored = sum(r > 0 for r in returns)
+    print(f"evaluation: {args.eval_episodes} episodes from seed {args.eval_seed}: mean return "
+          f"{np.mean(returns):.3f}, {scored} scored", flush=True)
+    return returns
+
+
+if __name__ == "__main__":
+    main()
