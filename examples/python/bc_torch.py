@@ -40,6 +40,7 @@ def main(argv=None):
     actions = torch.tensor(np.concatenate([t["actions"] for t in trajectories]))
     agent = Agent(ds.meta["observation_shape"][0], ds.meta["num_actions"])
     optimizer = torch.optim.Adam(agent.parameters(), lr=args.lr)
+    losses = []
     for epoch in range(args.epochs):
         total = 0.0
         for idx in torch.randperm(len(actions)).split(args.batch):
@@ -48,7 +49,8 @@ def main(argv=None):
             loss.backward()
             optimizer.step()
             total += loss.item() * len(idx)
-        print(f"epoch {epoch + 1}/{args.epochs}: loss {total / len(actions):.4f} over {len(actions)} steps", flush=True)
+        losses.append(total / len(actions))
+        print(f"epoch {epoch + 1}/{args.epochs}: loss {losses[-1]:.4f} over {len(actions)} steps", flush=True)
 
     env = xacktr.make(ds.meta["env_id"], seed=args.eval_seed)
     returns = []
@@ -66,7 +68,7 @@ def main(argv=None):
     scored = sum(r > 0 for r in returns)
     print(f"evaluation: {args.eval_episodes} episodes from seed {args.eval_seed}: mean return "
           f"{np.mean(returns):.3f}, {scored} scored", flush=True)
-    return returns
+    return {"losses": losses, "eval_returns": returns}
 
 
 if __name__ == "__main__":

@@ -72,7 +72,7 @@ def main(argv=None):
     next_obs = torch.tensor(obs)  # a copy: the VectorEnv's view is overwritten two steps later
     next_done = torch.zeros(n)
     updates = max(1, args.total_steps // (n * t_len))
-    returns, start = [], time.time()
+    returns, start, loss = [], time.time(), torch.tensor(float("nan"))
     for update in range(1, updates + 1):
         for g in optimizer.param_groups:
             g["lr"] = args.lr * (1.0 - (update - 1.0) / updates)
@@ -121,7 +121,7 @@ def main(argv=None):
         mean = float(np.mean(recent)) if recent else float("nan")
         print(f"update {update}/{updates} steps {steps} episodes {len(returns)} "
               f"return(last 100) {mean:.3f} steps/s {steps / (time.time() - start):.0f}", flush=True)
-    return returns
+    return {"updates": updates, "episode_returns": returns, "last_loss": float(loss)}
 
 
 if __name__ == "__main__":

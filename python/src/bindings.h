@@ -1,10 +1,15 @@
 // The `xacktr._xacktr` extension module (pybind11): one function per part adds its classes.
 // Threading: every binding holds the GIL except where it says it releases it (VectorEnv.step,
-// Policy.act / value), during which it touches no Python object.
+// AsyncVectorEnv.recv, Policy.act / value), during which it touches no Python object.
 #pragma once
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "xacktr/emu/preprocess.h"
 
@@ -14,6 +19,7 @@ namespace py = pybind11;
 
 void add_env(py::module_& m);
 void add_vector_env(py::module_& m);
+void add_async_vector_env(py::module_& m);
 void add_policy(py::module_& m);
 void add_dataset(py::module_& m);
 
@@ -27,5 +33,23 @@ void add_dataset(py::module_& m);
 // keeps the owner alive; without one (a null handle) a copy.
 [[nodiscard]] py::array observation_array(const emu::FrameSpec& spec, const std::uint8_t* bytes, int batch,
                                           py::handle owner);
+
+// An integer action (a Python int or a numpy integer scalar) in 0..num_actions-1; ValueError
+// for anything else (a float, an array, a huge int).
+[[nodiscard]] int action_from(const py::handle& action, int num_actions);
+// A 1-d integer array as ints, each checked to lie in lo..hi; ValueError naming `what`.
+[[nodiscard]] std::vector<int> int_array(const py::array& a, const char* what, long long lo, long long hi);
+
+// Guards an object the bindings share with native threads against a second Python thread using
+// it at once (the GIL is released while it works): RuntimeError instead of a data race.
+class InUse {
+ public:
+  explicit InUse(std::mutex& m, const char* what) : lock_(m, std::try_to_lock) {
+    if (!lock_.owns_lock()) throw std::runtime_error(std::string(what) + " is in use by another thread");
+  }
+
+ private:
+  std::unique_lock<std::mutex> lock_;
+};
 
 }  // namespace xacktr::python

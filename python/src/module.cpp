@@ -41,32 +41,75 @@ emu::PreprocessConfig preprocess_from_kwargs(const py::kwargs& kwargs) {
   emu::PreprocessConfig c;
   for (const auto& [key_handle, value] : kwargs) {
     const auto key = key_handle.cast<std::string>();
-    if (key == "frame_skip")
-      c.frame_skip = value.cast<int>();
-    else if (key == "width")
-      c.width = value.cast<int>();
-    else if (key == "height")
-      c.height = value.cast<int>();
-    else if (key == "frame_stack")
-      c.frame_stack = value.cast<int>();
-    else if (key == "grayscale")
-      c.grayscale = value.cast<bool>();
-    else if (key == "max_pool")
-      c.max_pool = value.cast<bool>();
-    else if (key == "mask_hud")
-      c.mask_hud = value.cast<bool>();
-    else if (key == "sticky_action_prob")
-      c.sticky_action_prob = value.cast<double>();
-    else if (key == "noop_max")
-      c.noop_max = value.cast<int>();
-    else if (key == "episodic_life")
-      c.episodic_life = value.cast<bool>();
-    else if (key == "max_episode_steps")
-      c.max_episode_steps = value.cast<int>();
-    else
-      throw py::value_error("unknown preprocessing option '" + key + "'");
+    try {
+      if (key == "frame_skip")
+        c.frame_skip = value.cast<int>();
+      else if (key == "width")
+        c.width = value.cast<int>();
+      else if (key == "height")
+        c.height = value.cast<int>();
+      else if (key == "frame_stack")
+        c.frame_stack = value.cast<int>();
+      else if (key == "grayscale")
+        c.grayscale = value.cast<bool>();
+      else if (key == "max_pool")
+        c.max_pool = value.cast<bool>();
+      else if (key == "mask_hud")
+        c.mask_hud = value.cast<bool>();
+      else if (key == "sticky_action_prob")
+        c.sticky_action_prob = value.cast<double>();
+      else if (key == "noop_max")
+        c.noop_max = value.cast<int>();
+      else if (key == "episodic_life")
+        c.episodic_life = value.cast<bool>();
+      else if (key == "max_episode_steps")
+        c.max_episode_steps = value.cast<int>();
+      else
+        throw py::value_error("unknown preprocessing option '" + key + "'");
+    } catch (const py::cast_error&) {
+      throw py::value_error("preprocessing option '" + key +
+                            "' has the wrong type: " + py::str(py::type::of(value)).cast<std::string>());
+    }
   }
   return c;
+}
+
+int action_from(const py::handle& action, int num_actions) {
+  const bool integer = py::isinstance<py::int_>(action) && !py::isinstance<py::bool_>(action);
+  const bool numpy_integer = py::isinstance(action, py::module_::import("numpy").attr("integer"));
+  if (!integer && !numpy_integer) {
+    throw py::value_error("action must be an integer, not " + py::str(py::type::of(action)).cast<std::string>());
+  }
+  const py::object index = py::reinterpret_steal<py::object>(PyNumber_Index(action.ptr()));
+  if (!index) throw py::error_already_set();
+  int overflow = 0;
+  const long long a = PyLong_AsLongLongAndOverflow(index.ptr(), &overflow);
+  if (overflow != 0 || a < 0 || a >= num_actions) {
+    throw py::value_error("action " + py::str(action).cast<std::string>() + " out of range 0.." +
+                          std::to_string(num_actions - 1));
+  }
+  return static_cast<int>(a);
+}
+
+std::vector<int> int_array(const py::array& a, const char* what, long long lo, long long hi) {
+  if (a.ndim() != 1) throw py::value_error(std::string(what) + " must be a 1-d integer array");
+  if (a.dtype().kind() != 'i' && a.dtype().kind() != 'u') {
+    throw py::value_error(std::string(what) + " must have an integer dtype, not " +
+                          py::str(a.dtype()).cast<std::string>());
+  }
+  const auto wide = py::array_t<long long, py::array::c_style | py::array::forcecast>::ensure(a);
+  if (!wide) throw py::value_error(std::string(what) + ": values do not fit a 64-bit integer");
+  std::vector<int> out;
+  out.reserve(static_cast<std::size_t>(wide.size()));
+  for (py::ssize_t i = 0; i < wide.size(); ++i) {
+    const long long v = wide.data()[i];
+    if (v < lo || v > hi) {
+      throw py::value_error(std::string(what) + "[" + std::to_string(i) + "] = " + std::to_string(v) +
+                            " out of range " + std::to_string(lo) + ".." + std::to_string(hi));
+    }
+    out.push_back(static_cast<int>(v));
+  }
+  return out;
 }
 
 py::array observation_array(const emu::FrameSpec& spec, const std::uint8_t* bytes, int batch, py::handle owner) {
@@ -95,6 +138,7 @@ PYBIND11_MODULE(_xacktr, m) {
       "Example env ids of every registered family (any cart:PATH also works)");
   add_env(m);
   add_vector_env(m);
+  add_async_vector_env(m);
   add_policy(m);
   add_dataset(m);
 }

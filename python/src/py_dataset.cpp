@@ -17,8 +17,9 @@ class PyDataset {
   [[nodiscard]] std::size_t size() const { return data_.trajectories.size(); }
 
   // Trajectory i: observations (steps+1, k, H, W) uint8 (the last one follows the last action),
-  // actions, rewards (raw), returns (discounted by gamma, restarted at terminal steps), terminal
-  // and truncated (the last step's flags), seed and source. Replaying also verifies it.
+  // actions, rewards (raw), returns (discounted by gamma, restarted at terminal steps),
+  // terminated and truncated (how it ended, as Env.step says it), seed and source. Replaying also
+  // verifies it.
   [[nodiscard]] py::dict trajectory(py::ssize_t index, double gamma) const {
     const auto n = static_cast<py::ssize_t>(size());
     if (index < 0) index += n;
@@ -26,8 +27,9 @@ class PyDataset {
       throw py::index_error("trajectory " + std::to_string(index) + " of " + std::to_string(n));
     const expert::Trajectory& t = data_.trajectories[static_cast<std::size_t>(index)];
     const auto& spec = data_.meta.observation;
-    py::array_t<std::uint8_t> obs({static_cast<py::ssize_t>(t.steps() + 1), static_cast<py::ssize_t>(spec.channels),
-                                   static_cast<py::ssize_t>(spec.height), static_cast<py::ssize_t>(spec.width)});
+    std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(t.steps() + 1)};
+    for (const auto d : observation_shape()) shape.push_back(d.cast<py::ssize_t>());
+    py::array_t<std::uint8_t> obs(shape);
     std::uint8_t* out = obs.mutable_data();
     {
       const auto env = expert::make_dataset_env(data_.meta, path_);
@@ -44,7 +46,8 @@ class PyDataset {
     d["rewards"] = py::array_t<float>(static_cast<py::ssize_t>(t.steps()), t.rewards.data());
     const std::vector<float> g = expert::discounted_returns(t.rewards, t.flags, gamma);
     d["returns"] = py::array_t<float>(static_cast<py::ssize_t>(g.size()), g.data());
-    d["terminal"] = t.ended_terminal();
+    // As Env.step: terminated = the game ended it; truncated = a time limit did.
+    d["terminated"] = t.ended_terminal() && !t.ended_truncated();
     d["truncated"] = t.ended_truncated();
     d["seed"] = t.seed;
     d["source"] = t.source;
@@ -57,10 +60,16 @@ class PyDataset {
     d["env_id"] = m.env_name;
     d["content_hash"] = m.content_hash;
     d["num_actions"] = m.num_actions;
-    d["observation_shape"] = py::make_tuple(m.observation.channels, m.observation.height, m.observation.width);
+    d["observation_shape"] = observation_shape();
     d["steps"] = data_.total_steps();
     d["trajectories"] = size();
     return d;
+  }
+  // (k, H, W) for planar (stacked gray) observations, (H, W, C) for interleaved ones.
+  [[nodiscard]] py::tuple observation_shape() const {
+    const auto& o = data_.meta.observation;
+    if (o.layout == emu::PixelLayout::kPlanar) return py::make_tuple(o.channels, o.height, o.width);
+    return py::make_tuple(o.height, o.width, o.channels);
   }
   [[nodiscard]] std::vector<double> total_rewards() const {
     std::vector<double> r;

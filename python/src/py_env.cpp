@@ -15,6 +15,7 @@ class PyEnv {
  public:
   PyEnv(const std::string& id, std::uint64_t seed, bool raw, const py::kwargs& preprocess) {
     auto core = emu::make_env(id);
+    if (raw && !preprocess.empty()) throw py::value_error("raw=True takes no preprocessing options");
     env_ = raw ? std::move(core) : emu::make_preprocessed(std::move(core), preprocess_from_kwargs(preprocess));
     seed_ = seed;
   }
@@ -35,14 +36,7 @@ class PyEnv {
   py::tuple step(const py::handle& action) {
     if (!started_ || needs_reset_)
       throw py::value_error("step() after the episode ended or before reset(): call reset()");
-    if (!py::hasattr(action, "__index__")) {
-      throw py::value_error("action must be an integer, not " + py::str(py::type::of(action)).cast<std::string>());
-    }
-    const auto a = py::reinterpret_steal<py::object>(PyNumber_Index(action.ptr())).cast<long long>();
-    const int n = num_actions();
-    if (a < 0 || a >= n)
-      throw py::value_error("action " + std::to_string(a) + " out of range 0.." + std::to_string(n - 1));
-    const emu::StepResult r = env_->step(static_cast<int>(a));
+    const emu::StepResult r = env_->step(action_from(action, num_actions()));
     needs_reset_ = r.terminal;
     py::dict i = info();
     i["life_lost"] = r.life_lost;

@@ -21,6 +21,7 @@ class PyPolicy {
 
   // Sampled (or greedy) actions for a batch of observations shaped (B, k, H, W) uint8.
   py::array_t<std::int32_t> act(const py::array& obs, bool greedy) {
+    const InUse guard(busy_, "this Policy");
     const int batch = forward(obs);
     py::array_t<std::int32_t> actions(batch);
     std::span<std::int32_t> out(actions.mutable_data(), static_cast<std::size_t>(batch));
@@ -33,6 +34,7 @@ class PyPolicy {
   }
 
   py::array_t<float> value(const py::array& obs) {
+    const InUse guard(busy_, "this Policy");
     const int batch = forward(obs);
     py::array_t<float> values(batch);
     const auto v = ws_->values();
@@ -55,7 +57,7 @@ class PyPolicy {
       throw py::value_error("observations must be shaped (batch, " + std::to_string(a.in_channels) + ", " +
                             std::to_string(a.in_height) + ", " + std::to_string(a.in_width) + ")");
     }
-    if (!obs.dtype().is(py::dtype::of<std::uint8_t>())) throw py::value_error("observations must be uint8");
+    if (!py::isinstance<py::array_t<std::uint8_t>>(obs)) throw py::value_error("observations must be uint8");
     const int batch = static_cast<int>(obs.shape(0));
     if (batch < 1) throw py::value_error("empty batch");
     const auto c = py::array_t<std::uint8_t, py::array::c_style>::ensure(obs);
@@ -72,6 +74,7 @@ class PyPolicy {
   nn::Network net_;
   std::unique_ptr<nn::Workspace> ws_;
   Rng rng_;
+  std::mutex busy_;  // one act()/value() at a time: they share the workspace and the Rng
 };
 
 }  // namespace

@@ -25,13 +25,23 @@ class PyVectorEnv {
         preprocess_(preprocess_from_kwargs(preprocess)) {
     if (num_envs < 1 || num_envs > 4096) throw py::value_error("num_envs must be 1..4096");
     if (num_threads < 0 || num_threads > 256) throw py::value_error("num_threads must be 0..256");
+    base_seed_ = seed;
     build(seed);
   }
 
-  // New episodes everywhere: env i's k-th episode is seeded from (seed, i, k) only, whatever the
-  // thread count.
+  // New episodes everywhere. reset(seed=s) runs seed s: env i's k-th episode from (s, i, k), as
+  // make(seed=s) for env 0; the first reset() runs the constructor's seed, and each later
+  // unseeded reset() a run seed derived from (s, the number of resets since).
   py::tuple reset(const py::object& self, const std::optional<std::uint64_t>& seed) {
-    build(seed.value_or(seed_ + 1));
+    const InUse guard(busy_, "this VectorEnv");
+    if (seed) {
+      base_seed_ = *seed;
+      resets_ = 0;
+    }
+    const std::uint64_t run_seed = resets_ == 0 ? base_seed_ : runtime::episode_seed(base_seed_, -1, resets_);
+    ++resets_;
+    if (!pristine_ || run_seed != seed_) build(run_seed);
+    pristine_ = false;
     std::vector<std::uint8_t>& target = buffers_[next_buffer_];
     next_buffer_ ^= 1U;
     std::copy(pool_->observations().begin(), pool_->observations().end(), target.begin());
@@ -41,22 +51,12 @@ class PyVectorEnv {
   }
 
   py::tuple step(const py::object& self, const py::array& actions) {
+    const InUse guard(busy_, "this VectorEnv");
     if (actions.ndim() != 1 || actions.shape(0) != num_envs_) {
       throw py::value_error("actions must be a 1-d array of " + std::to_string(num_envs_) + " integers");
     }
-    if (actions.dtype().kind() != 'i' && actions.dtype().kind() != 'u') {
-      throw py::value_error("actions must have an integer dtype, not " + py::str(actions.dtype()).cast<std::string>());
-    }
-    const auto as_int = py::array_t<int, py::array::c_style | py::array::forcecast>::ensure(actions);
-    const int n_actions = static_cast<int>(pool_->spec().action_names.size());
-    for (int i = 0; i < num_envs_; ++i) {
-      const int a = as_int.at(i);
-      if (a < 0 || a >= n_actions) {
-        throw py::value_error("action " + std::to_string(a) + " of env " + std::to_string(i) + " out of range 0.." +
-                              std::to_string(n_actions - 1));
-      }
-      actions_[static_cast<std::size_t>(i)] = a;
-    }
+    actions_ = int_array(actions, "actions", 0, num_actions() - 1);
+    pristine_ = false;
     std::vector<std::uint8_t>& target = buffers_[next_buffer_];
     next_buffer_ ^= 1U;
     {
@@ -85,6 +85,7 @@ class PyVectorEnv {
     pool_ = std::make_unique<runtime::ActorPool>(std::move(envs),
                                                  runtime::ActorPoolOptions{.threads = threads_, .seed = seed});
     seed_ = seed;
+    pristine_ = true;
     const std::size_t bytes = pool_->observation_bytes() * static_cast<std::size_t>(num_envs_);
     for (auto& b : buffers_) {
       if (b.size() != bytes) b.assign(bytes, 0);  // same env: same size, no reallocation under live views
@@ -136,7 +137,11 @@ class PyVectorEnv {
   int num_envs_;
   int threads_;
   emu::PreprocessConfig preprocess_;
-  std::uint64_t seed_ = 0;
+  std::uint64_t base_seed_ = 0;  // the last explicit seed (constructor or reset(seed=...))
+  std::int64_t resets_ = 0;      // resets since base_seed_ was given
+  std::uint64_t seed_ = 0;       // the pool's run seed
+  bool pristine_ = false;        // the pool is as built: no step since
+  std::mutex busy_;
   std::unique_ptr<runtime::ActorPool> pool_;
   std::array<std::vector<std::uint8_t>, 2> buffers_;
   unsigned next_buffer_ = 0;

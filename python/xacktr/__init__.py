@@ -74,8 +74,9 @@ def _spaces(shape, n):
     return Box(shape), Discrete(n)
 
 
-class _Env:
-    """One environment with the Gymnasium calling convention (made by xacktr.make)."""
+class _Env(_gym.Env if _gym is not None else object):
+    """One environment with the Gymnasium calling convention (made by xacktr.make); a
+    gymnasium.Env when Gymnasium is importable."""
 
     metadata = {"render_modes": ["rgb_array"]}
     render_mode = "rgb_array"
@@ -130,23 +131,57 @@ class VectorEnv:
     step. step(actions) takes an integer array of num_envs actions and returns
     (observations, rewards, terminated, truncated, info) as numpy arrays; an env whose episode
     ended is reset at once (its observation is the next episode's first; info["episode_return"]
-    and info["episode_length"] hold the finished episode's, 0 elsewhere).
+    and info["episode_length"] hold the finished episode's, 0 elsewhere; info["env_id"] numbers
+    the rows).
 
     Observations are a read-only view, not a copy: valid through the next step() or reset(),
-    overwritten by the one after. Copy them (obs.copy(), or into your own buffer) to keep them."""
+    overwritten by the one after. Copy them (obs.copy(), or into your own buffer) to keep them.
 
-    def __init__(self, env_id: str, num_envs: int, num_threads: int = 1, seed: int = 0, **preprocess):
-        self._core = _xacktr.VectorEnv(env_id, num_envs, num_threads, seed, **preprocess)
+    With batch_size < num_envs, the asynchronous mode (EnvPool's): send(actions, env_ids) queues
+    actions for those envs and returns at once; recv() returns whichever batch_size envs finished
+    their step first (info["env_id"] says which), as copies; step(actions, env_ids) is send then
+    recv; reset() starts new episodes everywhere and returns the first batch_size envs. Each env
+    follows exactly the actions sent to it, so its trajectory does not depend on timing; only the
+    grouping into batches does."""
+
+    def __init__(self, env_id: str, num_envs: int, num_threads: int = 1, seed: int = 0,
+                 batch_size: int | None = None, **preprocess):
         self.num_envs = num_envs
+        self.batch_size = num_envs if batch_size is None else batch_size
+        self.is_async = self.batch_size < num_envs
+        if self.is_async:
+            self._core = _xacktr.AsyncVectorEnv(env_id, num_envs, max(1, num_threads), self.batch_size, seed,
+                                                **preprocess)
+        elif self.batch_size == num_envs:
+            self._core = _xacktr.VectorEnv(env_id, num_envs, num_threads, seed, **preprocess)
+        else:
+            raise ValueError(f"batch_size must be 1..num_envs ({num_envs}), not {batch_size}")
         self.single_observation_space, self.single_action_space = _spaces(
             self._core.observation_shape, self._core.num_actions)
-        self.observation_space = Box((num_envs, *self._core.observation_shape))
+        self.observation_space = _spaces((self.batch_size, *self._core.observation_shape), 1)[0]
 
     def reset(self, *, seed: int | None = None, options=None):
         return self._core.reset(seed)
 
-    def step(self, actions):
-        return self._core.step(np.asarray(actions))
+    def step(self, actions, env_ids=None):
+        if not self.is_async:
+            return self._core.step(np.asarray(actions))
+        self.send(actions, env_ids)
+        return self.recv()
+
+    def send(self, actions, env_ids) -> None:
+        """Asynchronous mode: queue one action for each listed env (each returned by recv())."""
+        self._require_async()
+        self._core.send(np.asarray(actions), np.asarray(env_ids))
+
+    def recv(self):
+        """Asynchronous mode: the first batch_size envs whose step finished."""
+        self._require_async()
+        return self._core.recv()
+
+    def _require_async(self):
+        if not self.is_async:
+            raise ValueError("send()/recv() are the asynchronous mode's: make the VectorEnv with batch_size < num_envs")
 
     def action_meanings(self):
         return self._core.action_meanings()
@@ -158,7 +193,8 @@ class VectorEnv:
 class ExpertDataset:
     """An expert dataset file as numpy, decoded lazily: dataset[i] replays trajectory i (checking
     it) and returns a dict of observations (steps+1, k, H, W) uint8, actions, rewards, returns
-    (discounted by gamma), terminal, truncated, seed and source. len() and iteration work."""
+    (discounted by gamma), terminated and truncated (how it ended, as Env.step says: a time limit
+    is truncated, not terminated), seed and source. len() and iteration work."""
 
     def __init__(self, path, gamma: float = 0.99):
         self._core = _xacktr.ExpertDataset(str(path))

@@ -23,7 +23,7 @@ def test_contents_match_expert_info_and_replay(dataset, tool):
         assert t["observations"].dtype == np.uint8
         assert t["actions"].min() >= 0 and t["actions"].max() < ds.meta["num_actions"]
         assert np.isclose(t["rewards"].sum(), reward)
-        assert t["terminal"] and not t["truncated"]  # the solver reaches the vest
+        assert t["terminated"] and not t["truncated"]  # the solver reaches the vest
         # Returns: G_i = r_i + 0.99 G_{i+1}, G of the last step its reward.
         g = t["returns"]
         assert np.isclose(g[-1], t["rewards"][-1])

@@ -41,9 +41,10 @@ def test_a_seed_gives_the_same_frames_and_resets_continue_the_sequence():
     for (oa, ra, *_), (ob, rb, *_) in zip(play(a, actions), play(b, actions)):
         assert np.array_equal(oa, ob) and ra == rb
     # The dense maze starts in a random place: the next episodes differ from the first, alike in both.
-    second_a, _ = a.reset()
-    second_b, _ = b.reset()
-    assert np.array_equal(second_a, second_b)
+    later_a = [a.reset()[0] for _ in range(4)]
+    later_b = [b.reset()[0] for _ in range(4)]
+    assert all(np.array_equal(x, y) for x, y in zip(later_a, later_b))
+    assert any(not np.array_equal(x, first_a) for x in later_a)
     starts = {a.reset(seed=s)[0].tobytes() for s in range(6)}
     assert len(starts) > 1
 
@@ -84,14 +85,19 @@ def test_restoring_a_snapshot_replays_exactly_and_a_damaged_one_changes_nothing(
 def test_bad_actions_ids_and_options_are_value_errors():
     env = xacktr.make(MAZE)
     env.reset()
-    for bad in (99, -1, 1.5, "left", None):
+    for bad in (99, -1, 1.5, "left", None, True, 2**64, np.array([1]), np.array(1.5), np.float32(2.0)):
         with pytest.raises(ValueError):
             env.step(bad)
     env.step(np.int64(1))  # numpy integers are integers
+    env.step(np.uint8(2))
     with pytest.raises(ValueError, match="nosuch"):
         xacktr.make("nosuch:env")
     with pytest.raises(ValueError, match="frame_skipp"):
         xacktr.make(MAZE, frame_skipp=2)
+    with pytest.raises(ValueError, match="frame_skip"):
+        xacktr.make(MAZE, frame_skip=2.5)
+    with pytest.raises(ValueError, match="raw"):
+        xacktr.make(MAZE, raw=True, frame_skip=2)
     for bad in ({"frame_skip": 0}, {"frame_stack": 0}, {"width": -5, "height": 84}, {"sticky_action_prob": 2.0},
                 {"sticky_action_prob": float("nan")}):
         with pytest.raises(ValueError):

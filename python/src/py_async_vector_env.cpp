@@ -1,0 +1,135 @@
+// xacktr._xacktr.AsyncVectorEnv: the asynchronous mode of the vector env (batch_size <
+// num_envs) on the runtime's AsyncEnvPool: send() queues actions for some envs and returns at
+// once (the GIL is not held while the workers step); recv() returns whichever batch_size envs
+// finished first, with their ids. Its arrays are copies (a batch is small), valid for ever.
+#include <pybind11/stl.h>
+
+#include "bindings.h"
+#include "xacktr/emu/registry.h"
+#include "xacktr/runtime/actor_pool.h"
+#include "xacktr/runtime/async_env_pool.h"
+
+namespace xacktr::python {
+namespace {
+
+class PyAsyncVectorEnv {
+ public:
+  PyAsyncVectorEnv(std::string id, int num_envs, int num_threads, int batch_size, std::uint64_t seed,
+                   const py::kwargs& preprocess)
+      : id_(std::move(id)),
+        num_envs_(num_envs),
+        threads_(num_threads),
+        batch_size_(batch_size),
+        preprocess_(preprocess_from_kwargs(preprocess)) {
+    if (num_envs < 1 || num_envs > 4096) throw py::value_error("num_envs must be 1..4096");
+    base_seed_ = seed;
+    build(seed);
+  }
+
+  // New episodes everywhere, seeded as VectorEnv.reset; returns the first batch_size envs.
+  py::tuple reset(const std::optional<std::uint64_t>& seed) {
+    {
+      const InUse guard(busy_, "this VectorEnv");
+      if (seed) {
+        base_seed_ = *seed;
+        resets_ = 0;
+      }
+      const std::uint64_t run_seed = resets_ == 0 ? base_seed_ : runtime::episode_seed(base_seed_, -1, resets_);
+      ++resets_;
+      build(run_seed);
+      pool_->reset();
+    }
+    py::tuple r = recv();
+    return py::make_tuple(r[0], r[4]);
+  }
+
+  void send(const py::array& actions, const py::array& env_ids) {
+    const InUse guard(busy_, "this VectorEnv");
+    const auto a = int_array(actions, "actions", 0, num_actions() - 1);
+    const auto ids = int_array(env_ids, "env_ids", 0, num_envs_ - 1);
+    if (a.size() != ids.size()) throw py::value_error("actions and env_ids must have the same length");
+    pool_->send(a, ids);
+  }
+
+  py::tuple recv() {
+    const InUse guard(busy_, "this VectorEnv");
+    const runtime::ReadyBatch* b = nullptr;
+    {
+      py::gil_scoped_release release;
+      b = &pool_->recv();
+    }
+    const auto n = static_cast<py::ssize_t>(b->env_ids.size());
+    const auto& f = pool_->spec().frame;
+    py::array_t<std::uint8_t> obs({n, static_cast<py::ssize_t>(f.channels), static_cast<py::ssize_t>(f.height),
+                                   static_cast<py::ssize_t>(f.width)});
+    std::copy(b->observations.begin(), b->observations.end(), obs.mutable_data());
+    py::array_t<float> rewards(n, b->rewards.data());
+    py::array_t<bool> terminated(n);
+    py::array_t<bool> truncated(n);
+    for (py::ssize_t k = 0; k < n; ++k) {
+      const auto u = static_cast<std::size_t>(k);
+      terminated.mutable_data()[k] = b->dones[u] != 0 && b->truncated[u] == 0;
+      truncated.mutable_data()[k] = b->truncated[u] != 0;
+    }
+    py::array_t<std::int32_t> ids(n, b->env_ids.data());
+    py::array_t<double> returns(n);
+    py::array_t<std::int32_t> lengths(n);
+    std::fill_n(returns.mutable_data(), n, 0.0);
+    std::fill_n(lengths.mutable_data(), n, 0);
+    for (const auto& e : b->episodes) {
+      const auto at = std::find(b->env_ids.begin(), b->env_ids.end(), e.env_index) - b->env_ids.begin();
+      returns.mutable_data()[at] = e.episode_return;
+      lengths.mutable_data()[at] = e.length_steps;
+    }
+    py::dict info;
+    info["env_id"] = ids;
+    info["episode_return"] = returns;
+    info["episode_length"] = lengths;
+    return py::make_tuple(obs, rewards, terminated, truncated, info);
+  }
+
+  [[nodiscard]] int num_actions() const { return static_cast<int>(pool_->spec().action_names.size()); }
+  [[nodiscard]] py::tuple observation_shape() const {
+    const auto& f = pool_->spec().frame;
+    return py::make_tuple(f.channels, f.height, f.width);
+  }
+  [[nodiscard]] std::vector<std::string> action_meanings() const { return pool_->spec().action_names; }
+
+ private:
+  void build(std::uint64_t seed) {
+    std::vector<std::unique_ptr<emu::Env>> envs;
+    envs.reserve(static_cast<std::size_t>(num_envs_));
+    for (int i = 0; i < num_envs_; ++i) envs.push_back(emu::make_preprocessed(emu::make_env(id_), preprocess_));
+    if (envs.front()->spec().frame.layout != emu::PixelLayout::kPlanar) {
+      throw py::value_error("the asynchronous vector env needs planar (grayscale stacked) observations");
+    }
+    pool_.reset();
+    pool_ = std::make_unique<runtime::AsyncEnvPool>(
+        std::move(envs), runtime::AsyncEnvPoolOptions{.threads = threads_, .seed = seed, .batch_size = batch_size_});
+  }
+  std::string id_;
+  int num_envs_;
+  int threads_;
+  int batch_size_;
+  emu::PreprocessConfig preprocess_;
+  std::uint64_t base_seed_ = 0;  // the last explicit seed (constructor or reset(seed=...))
+  std::int64_t resets_ = 0;      // resets since base_seed_ was given
+  std::mutex busy_;
+  std::unique_ptr<runtime::AsyncEnvPool> pool_;
+};
+
+}  // namespace
+
+void add_async_vector_env(py::module_& m) {
+  py::class_<PyAsyncVectorEnv>(m, "AsyncVectorEnv", "The asynchronous vector env (docs/python.md)")
+      .def(py::init<std::string, int, int, int, std::uint64_t, const py::kwargs&>(), py::arg("env_id"),
+           py::arg("num_envs"), py::arg("num_threads"), py::arg("batch_size"), py::arg("seed") = 0)
+      .def("reset", &PyAsyncVectorEnv::reset, py::arg("seed") = py::none())
+      .def("send", &PyAsyncVectorEnv::send, py::arg("actions"), py::arg("env_ids"))
+      .def("recv", &PyAsyncVectorEnv::recv)
+      .def("action_meanings", &PyAsyncVectorEnv::action_meanings)
+      .def_property_readonly("num_actions", &PyAsyncVectorEnv::num_actions)
+      .def_property_readonly("observation_shape", &PyAsyncVectorEnv::observation_shape);
+}
+
+}  // namespace xacktr::python
