@@ -6,6 +6,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -33,6 +34,12 @@ void add_dataset(py::module_& m);
 // keeps the owner alive; without one (a null handle) a copy.
 [[nodiscard]] py::array observation_array(const emu::FrameSpec& spec, const std::uint8_t* bytes, int batch,
                                           py::handle owner);
+
+// (k, H, W) for planar frames, (H, W, C) for interleaved ones: numpy's shape of one observation.
+[[nodiscard]] py::tuple frame_shape(const emu::FrameSpec& spec);
+// `n` envs `id` under `preprocess` (Error(kInvalidArgument) -> ValueError for a bad id or option).
+[[nodiscard]] std::vector<std::unique_ptr<emu::Env>> make_envs(const std::string& id, int n,
+                                                               const emu::PreprocessConfig& preprocess);
 
 // An integer action (a Python int or a numpy integer scalar) in 0..num_actions-1; ValueError
 // for anything else (a float, an array, a huge int).

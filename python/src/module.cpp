@@ -74,6 +74,19 @@ emu::PreprocessConfig preprocess_from_kwargs(const py::kwargs& kwargs) {
   return c;
 }
 
+py::tuple frame_shape(const emu::FrameSpec& f) {
+  if (f.layout == emu::PixelLayout::kPlanar) return py::make_tuple(f.channels, f.height, f.width);
+  return py::make_tuple(f.height, f.width, f.channels);
+}
+
+std::vector<std::unique_ptr<emu::Env>> make_envs(const std::string& id, int n,
+                                                 const emu::PreprocessConfig& preprocess) {
+  std::vector<std::unique_ptr<emu::Env>> envs;
+  envs.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) envs.push_back(emu::make_preprocessed(emu::make_env(id), preprocess));
+  return envs;
+}
+
 int action_from(const py::handle& action, int num_actions) {
   const bool integer = py::isinstance<py::int_>(action) && !py::isinstance<py::bool_>(action);
   const bool numpy_integer = py::isinstance(action, py::module_::import("numpy").attr("integer"));

@@ -89,17 +89,12 @@ class PyAsyncVectorEnv {
   }
 
   [[nodiscard]] int num_actions() const { return static_cast<int>(pool_->spec().action_names.size()); }
-  [[nodiscard]] py::tuple observation_shape() const {
-    const auto& f = pool_->spec().frame;
-    return py::make_tuple(f.channels, f.height, f.width);
-  }
+  [[nodiscard]] py::tuple observation_shape() const { return frame_shape(pool_->spec().frame); }
   [[nodiscard]] std::vector<std::string> action_meanings() const { return pool_->spec().action_names; }
 
  private:
   void build(std::uint64_t seed) {
-    std::vector<std::unique_ptr<emu::Env>> envs;
-    envs.reserve(static_cast<std::size_t>(num_envs_));
-    for (int i = 0; i < num_envs_; ++i) envs.push_back(emu::make_preprocessed(emu::make_env(id_), preprocess_));
+    auto envs = make_envs(id_, num_envs_, preprocess_);
     if (envs.front()->spec().frame.layout != emu::PixelLayout::kPlanar) {
       throw py::value_error("the asynchronous vector env needs planar (grayscale stacked) observations");
     }

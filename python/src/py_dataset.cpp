@@ -65,12 +65,7 @@ class PyDataset {
     d["trajectories"] = size();
     return d;
   }
-  // (k, H, W) for planar (stacked gray) observations, (H, W, C) for interleaved ones.
-  [[nodiscard]] py::tuple observation_shape() const {
-    const auto& o = data_.meta.observation;
-    if (o.layout == emu::PixelLayout::kPlanar) return py::make_tuple(o.channels, o.height, o.width);
-    return py::make_tuple(o.height, o.width, o.channels);
-  }
+  [[nodiscard]] py::tuple observation_shape() const { return frame_shape(data_.meta.observation); }
   [[nodiscard]] std::vector<double> total_rewards() const {
     std::vector<double> r;
     for (const auto& t : data_.trajectories) r.push_back(t.total_reward());

@@ -59,11 +59,7 @@ class PyEnv {
   }
   [[nodiscard]] std::vector<std::string> action_meanings() const { return env_->spec().action_names; }
   [[nodiscard]] int num_actions() const { return static_cast<int>(env_->spec().action_names.size()); }
-  [[nodiscard]] py::tuple observation_shape() const {
-    const auto& f = env_->spec().frame;
-    if (f.layout == emu::PixelLayout::kPlanar) return py::make_tuple(f.channels, f.height, f.width);
-    return py::make_tuple(f.height, f.width, f.channels);
-  }
+  [[nodiscard]] py::tuple observation_shape() const { return frame_shape(env_->spec().frame); }
   [[nodiscard]] std::string id() const { return emu::innermost(*env_).spec().name; }
   [[nodiscard]] std::uint64_t content_hash() const { return env_->content_hash(); }
   [[nodiscard]] std::vector<std::string> info_names() const { return env_->spec().info_names; }

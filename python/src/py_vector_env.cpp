@@ -69,18 +69,12 @@ class PyVectorEnv {
 
   [[nodiscard]] int num_envs() const { return num_envs_; }
   [[nodiscard]] int num_actions() const { return static_cast<int>(pool_->spec().action_names.size()); }
-  [[nodiscard]] py::tuple observation_shape() const {
-    const auto& f = pool_->spec().frame;
-    if (f.layout == emu::PixelLayout::kPlanar) return py::make_tuple(f.channels, f.height, f.width);
-    return py::make_tuple(f.height, f.width, f.channels);
-  }
+  [[nodiscard]] py::tuple observation_shape() const { return frame_shape(pool_->spec().frame); }
   [[nodiscard]] std::vector<std::string> action_meanings() const { return pool_->spec().action_names; }
 
  private:
   void build(std::uint64_t seed) {
-    std::vector<std::unique_ptr<emu::Env>> envs;
-    envs.reserve(static_cast<std::size_t>(num_envs_));
-    for (int i = 0; i < num_envs_; ++i) envs.push_back(emu::make_preprocessed(emu::make_env(id_), preprocess_));
+    auto envs = make_envs(id_, num_envs_, preprocess_);
     pool_.reset();  // joins the old actor threads first
     pool_ = std::make_unique<runtime::ActorPool>(std::move(envs),
                                                  runtime::ActorPoolOptions{.threads = threads_, .seed = seed});
