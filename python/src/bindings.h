@@ -8,11 +8,13 @@
 
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "xacktr/emu/preprocess.h"
+#include "xacktr/runtime/actor_pool.h"
 
 namespace xacktr::python {
 
@@ -46,6 +48,26 @@ void add_dataset(py::module_& m);
 [[nodiscard]] int action_from(const py::handle& action, int num_actions);
 // A 1-d integer array as ints, each checked to lie in lo..hi; ValueError naming `what`.
 [[nodiscard]] std::vector<int> int_array(const py::array& a, const char* what, long long lo, long long hi);
+
+// The run seed of each reset() of a vector env: reset(seed=s) runs s (env i's k-th episode from
+// (s, i, k), as make(seed=s) for env 0); an unseeded reset runs the last explicit seed (the
+// constructor's at first) the first time, then seeds derived from (that seed, the number of
+// resets since), so repeated resets move on without replaying a neighbouring seed's episodes.
+class ResetSeeds {
+ public:
+  explicit ResetSeeds(std::uint64_t seed) : base_(seed) {}
+  [[nodiscard]] std::uint64_t next(const std::optional<std::uint64_t>& seed) {
+    if (seed) {
+      base_ = *seed;
+      resets_ = 0;
+    }
+    return resets_++ == 0 ? base_ : runtime::episode_seed(base_, -1, resets_ - 1);
+  }
+
+ private:
+  std::uint64_t base_;
+  std::int64_t resets_ = 0;
+};
 
 // Guards an object the bindings share with native threads against a second Python thread using
 // it at once (the GIL is released while it works): RuntimeError instead of a data race.

@@ -20,9 +20,9 @@ class PyAsyncVectorEnv {
         num_envs_(num_envs),
         threads_(num_threads),
         batch_size_(batch_size),
-        preprocess_(preprocess_from_kwargs(preprocess)) {
+        preprocess_(preprocess_from_kwargs(preprocess)),
+        seeds_(seed) {
     if (num_envs < 1 || num_envs > 4096) throw py::value_error("num_envs must be 1..4096");
-    base_seed_ = seed;
     build(seed);
   }
 
@@ -30,13 +30,7 @@ class PyAsyncVectorEnv {
   py::tuple reset(const std::optional<std::uint64_t>& seed) {
     {
       const InUse guard(busy_, "this VectorEnv");
-      if (seed) {
-        base_seed_ = *seed;
-        resets_ = 0;
-      }
-      const std::uint64_t run_seed = resets_ == 0 ? base_seed_ : runtime::episode_seed(base_seed_, -1, resets_);
-      ++resets_;
-      build(run_seed);
+      build(seeds_.next(seed));
       pool_->reset();
     }
     py::tuple r = recv();
@@ -107,8 +101,7 @@ class PyAsyncVectorEnv {
   int threads_;
   int batch_size_;
   emu::PreprocessConfig preprocess_;
-  std::uint64_t base_seed_ = 0;  // the last explicit seed (constructor or reset(seed=...))
-  std::int64_t resets_ = 0;      // resets since base_seed_ was given
+  ResetSeeds seeds_;
   std::mutex busy_;
   std::unique_ptr<runtime::AsyncEnvPool> pool_;
 };

@@ -22,24 +22,17 @@ class PyVectorEnv {
       : id_(std::move(id)),
         num_envs_(num_envs),
         threads_(num_threads),
-        preprocess_(preprocess_from_kwargs(preprocess)) {
+        preprocess_(preprocess_from_kwargs(preprocess)),
+        seeds_(seed) {
     if (num_envs < 1 || num_envs > 4096) throw py::value_error("num_envs must be 1..4096");
     if (num_threads < 0 || num_threads > 256) throw py::value_error("num_threads must be 0..256");
-    base_seed_ = seed;
     build(seed);
   }
 
-  // New episodes everywhere. reset(seed=s) runs seed s: env i's k-th episode from (s, i, k), as
-  // make(seed=s) for env 0; the first reset() runs the constructor's seed, and each later
-  // unseeded reset() a run seed derived from (s, the number of resets since).
+  // New episodes everywhere, seeded as ResetSeeds says.
   py::tuple reset(const py::object& self, const std::optional<std::uint64_t>& seed) {
     const InUse guard(busy_, "this VectorEnv");
-    if (seed) {
-      base_seed_ = *seed;
-      resets_ = 0;
-    }
-    const std::uint64_t run_seed = resets_ == 0 ? base_seed_ : runtime::episode_seed(base_seed_, -1, resets_);
-    ++resets_;
+    const std::uint64_t run_seed = seeds_.next(seed);
     if (!pristine_ || run_seed != seed_) build(run_seed);
     pristine_ = false;
     std::vector<std::uint8_t>& target = buffers_[next_buffer_];
@@ -131,10 +124,9 @@ class PyVectorEnv {
   int num_envs_;
   int threads_;
   emu::PreprocessConfig preprocess_;
-  std::uint64_t base_seed_ = 0;  // the last explicit seed (constructor or reset(seed=...))
-  std::int64_t resets_ = 0;      // resets since base_seed_ was given
-  std::uint64_t seed_ = 0;       // the pool's run seed
-  bool pristine_ = false;        // the pool is as built: no step since
+  ResetSeeds seeds_;
+  std::uint64_t seed_ = 0;  // the pool's run seed
+  bool pristine_ = false;   // the pool is as built: no step since
   std::mutex busy_;
   std::unique_ptr<runtime::ActorPool> pool_;
   std::array<std::vector<std::uint8_t>, 2> buffers_;
