@@ -71,7 +71,8 @@ void run_eval(const EvalArgs& a) {
       for (auto room : s) ++visits[room];
     }
     if (visits.empty()) throw_invalid_argument(model.config.env + " has no 'room' info to map");
-    if (!cv::imwrite(a.visits, runtime::draw_visit_map(visits, a.episodes, model.config.env))) {
+    if (!cv::imwrite(a.visits,
+                     runtime::draw_visit_map(visits, a.episodes, emu::make_env(model.config.env)->spec().room_map))) {
       throw_io(a.visits, "cannot write PNG");
     }
     std::printf("visits: %s (%zu rooms)\n", a.visits.c_str(), visits.size());

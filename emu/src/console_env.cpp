@@ -26,6 +26,19 @@ std::int64_t read_value(const ConsoleMachine& machine, const CartInfoField& fiel
   return value;
 }
 
+// The room maps of the cartridges whose rooms form a map, by cartridge title.
+// montezuma-like (roms-free-levels/carts/montezuma-like/rooms.h, room_left/right/up/down):
+//   row 0:        0  1  2
+//   row 1:     3  4  5  6  7
+//   row 2:        9  8 10 11
+std::vector<MapPlace> cartridge_room_map(const std::string& title) {
+  if (title == "montezuma-like") {
+    return {{0, 0, 1}, {1, 0, 2}, {2, 0, 3}, {3, 1, 0}, {4, 1, 1},  {5, 1, 2},
+            {6, 1, 3}, {7, 1, 4}, {9, 2, 1}, {8, 2, 2}, {10, 2, 3}, {11, 2, 4}};
+  }
+  return {};
+}
+
 }  // namespace
 
 ConsoleEnv::ConsoleEnv(Cartridge cart, std::string name)
@@ -44,6 +57,7 @@ ConsoleEnv::ConsoleEnv(Cartridge cart, std::string name)
     if (field.role == InfoRole::kGameOver) game_over_index_ = index;
   }
   if (cart_.hud_height > 0) spec_.hud = Rect{0, cart_.hud_y, hw::kScreenWidth, cart_.hud_height};
+  spec_.room_map = cartridge_room_map(cart_.title);
   spec_.max_episode_steps = static_cast<int>(std::min<std::uint32_t>(cart_.max_episode_frames, 1U << 30U));
   info_.assign(spec_.info_names.size(), 0);
   reset(0);

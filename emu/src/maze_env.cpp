@@ -39,6 +39,7 @@ MazeEnv::MazeEnv(MazeLevel level, MazeEnvConfig config)
   spec_.info_names = {"room", "x", "y", "heading_mdeg", "steps", "vest_cells"};
   spec_.hud = std::nullopt;
   spec_.max_episode_steps = kMazeMaxEpisodeSteps;
+  spec_.place_grid = PlaceGrid{level_.width, level_.height, kMazeCellUnits};
   room_cells_.resize(static_cast<std::size_t>(level_.room_count) + 1);
   for (int r = 1; r <= level_.room_count; ++r) room_cells_[static_cast<std::size_t>(r)] = level_.room_cells(r);
   frame_.resize(spec_.frame.bytes());

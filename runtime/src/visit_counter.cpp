@@ -4,23 +4,22 @@
 #include <string>
 
 #include "xacktr/core/error.h"
-#include "xacktr/emu/maze_env.h"
-#include "xacktr/emu/wrapper.h"
 
 namespace xacktr::runtime {
-namespace {}  // namespace
 
 VisitCounter::VisitCounter(const emu::Env& env) {
   const emu::EnvSpec& spec = env.spec();
   const int room = emu::info_index(spec, "room");
   const int x = emu::info_index(spec, "x");
   const int y = emu::info_index(spec, "y");
-  if (const auto* maze = dynamic_cast<const emu::MazeEnv*>(&emu::innermost(env)); maze != nullptr && x >= 0 && y >= 0) {
-    kind_ = VisitKind::kMazeCells;
+  if (const auto& grid = spec.place_grid;
+      grid && x >= 0 && y >= 0 && grid->width > 0 && grid->height > 0 && grid->cell_units > 0) {
+    kind_ = VisitKind::kGridCells;
     x_index_ = static_cast<std::size_t>(x);
     y_index_ = static_cast<std::size_t>(y);
-    grid_width_ = maze->level().width;
-    grid_height_ = maze->level().height;
+    grid_width_ = grid->width;
+    grid_height_ = grid->height;
+    cell_units_ = grid->cell_units;
     key_space_ = static_cast<std::uint32_t>(grid_width_ * grid_height_);
   } else if (room >= 0) {
     kind_ = VisitKind::kRooms;
@@ -40,9 +39,9 @@ void VisitCounter::visit(const emu::Env& env) noexcept {
   const std::span<const std::int64_t> info = env.info();
   if (kind_ == VisitKind::kRooms) {
     key = info[room_index_];
-  } else if (kind_ == VisitKind::kMazeCells) {
-    const std::int64_t cx = info[x_index_] / emu::kMazeCellUnits;
-    const std::int64_t cy = info[y_index_] / emu::kMazeCellUnits;
+  } else if (kind_ == VisitKind::kGridCells) {
+    const std::int64_t cx = info[x_index_] / cell_units_;
+    const std::int64_t cy = info[y_index_] / cell_units_;
     if (info[x_index_] >= 0 && info[y_index_] >= 0 && cx < grid_width_ && cy < grid_height_)
       key = cy * grid_width_ + cx;
   }

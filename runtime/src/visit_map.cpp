@@ -7,6 +7,11 @@
 namespace xacktr::runtime {
 namespace {
 
+struct RoomPlace {
+  int row = 0;
+  int col = 0;
+};
+
 constexpr int kGridColumns = 8;  // rooms without a known place
 constexpr int kMinColumns = 5;   // room for the title
 const cv::Scalar kText(40, 40, 40);
@@ -14,20 +19,10 @@ const cv::Scalar kUnvisited(225, 225, 225);
 
 }  // namespace
 
-std::map<std::int64_t, RoomPlace> room_layout(std::string_view env_name) {
-  // cart:montezuma-like (roms-free-levels/carts/montezuma-like/rooms.h, room_left/right/up/down):
-  //   row 0:        0  1  2
-  //   row 1:     3  4  5  6  7
-  //   row 2:        9  8 10 11
-  if (env_name == "cart:montezuma-like") {
-    return {{0, {0, 1}}, {1, {0, 2}}, {2, {0, 3}}, {3, {1, 0}}, {4, {1, 1}},  {5, {1, 2}},
-            {6, {1, 3}}, {7, {1, 4}}, {9, {2, 1}}, {8, {2, 2}}, {10, {2, 3}}, {11, {2, 4}}};
-  }
-  return {};
-}
-
-cv::Mat draw_visit_map(const std::map<std::int64_t, int>& entered, int episodes, std::string_view env_name) {
-  std::map<std::int64_t, RoomPlace> places = room_layout(env_name);
+cv::Mat draw_visit_map(const std::map<std::int64_t, int>& entered, int episodes,
+                       const std::vector<emu::MapPlace>& room_map) {
+  std::map<std::int64_t, RoomPlace> places;
+  for (const auto& p : room_map) places[p.room] = {p.row, p.col};
   int rows = 0;
   int cols = kMinColumns;
   for (const auto& [room, place] : places) {

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -19,6 +20,7 @@
 #include "xacktr/emu/console_env.h"
 #include "xacktr/emu/console_input.h"
 #include "xacktr/emu/console_machine.h"
+#include "xacktr/emu/preprocess.h"
 #include "xacktr/emu/registry.h"
 
 namespace xacktr::emu {
@@ -208,6 +210,18 @@ TEST(MontezumaLike, BootsWithSpecAndInfo) {
   for (const char* name : {"room", "x", "y", "inventory", "lives", "score", "game_over", "mode", "skull_x"}) {
     EXPECT_GE(info_index(spec, name), 0) << name;
   }
+  // Its map of the 12 rooms, with the neighbours of the cartridge's room tables (rooms.h): right
+  // of 1 is 2, below 5 is 8, below 7 is 11, left of 8 is 9.
+  std::map<std::int64_t, MapPlace> at;
+  for (const auto& p : spec.room_map) at[p.room] = p;
+  ASSERT_EQ(at.size(), 12U);
+  EXPECT_EQ(at[2].col, at[1].col + 1);
+  EXPECT_EQ(at[2].row, at[1].row);
+  EXPECT_EQ(at[8].row, at[5].row + 1);
+  EXPECT_EQ(at[8].col, at[5].col);
+  EXPECT_EQ(at[11].col, at[7].col);
+  EXPECT_EQ(at[9].col + 1, at[8].col);
+  EXPECT_EQ(make_preprocessed(make_env("cart:montezuma-like"), {})->spec().room_map, spec.room_map);
   env->reset(3);
   EXPECT_EQ(info_value(*env, "room"), 1);
   EXPECT_EQ(info_value(*env, "lives"), 5);

@@ -46,6 +46,7 @@ void rewrite_policy(const fs::path& run, const fs::path& model, const std::vecto
 
 nn::CheckpointSection env_section(const std::string& env, std::uint64_t hash) {
   nn::CheckpointSection s{.name = "env"};
+  s.bytes.reserve(sizeof(std::uint32_t) + env.size() + sizeof hash);
   ByteWriter w(s.bytes);
   w.put_string(env);
   w.put(hash);

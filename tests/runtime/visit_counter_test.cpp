@@ -68,7 +68,7 @@ TEST(VisitCounter, AnEnvWithoutRoomsCountsNothing) {
 TEST(VisitCounter, MazeCountsFloorGridCellsAlsoUnderThePreprocessing) {
   auto env = emu::make_preprocessed(emu::make_env("maze:my-way-home"), emu::PreprocessConfig{});
   VisitCounter visits(*env);
-  ASSERT_EQ(visits.kind(), VisitKind::kMazeCells);
+  ASSERT_EQ(visits.kind(), VisitKind::kGridCells);
   emu::Env* core = env.get();
   while (auto* w = dynamic_cast<emu::EnvWrapper*>(core)) core = &w->inner();
   auto& maze = dynamic_cast<emu::MazeEnv&>(*core);

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "xacktr/emu/registry.h"
+
 namespace xacktr::runtime {
 namespace {
 
@@ -17,18 +19,13 @@ bool is_white(const cv::Vec3b& c) { return c[0] == 255 && c[1] == 255 && c[2] ==
 bool is_green(const cv::Vec3b& c) { return c[1] > c[0] + 20 && c[1] > c[2] + 20; }
 
 TEST(VisitMap, MontezumaLikeRoomsSitInTheirPyramid) {
-  const auto layout = room_layout("cart:montezuma-like");
-  ASSERT_EQ(layout.size(), 12U);
-  // Neighbours from the cartridge's room tables (rooms.h): right of 1 is 2, below 5 is 8, below 7 is 11.
-  EXPECT_EQ(layout.at(2).col, layout.at(1).col + 1);
-  EXPECT_EQ(layout.at(8).row, layout.at(5).row + 1);
-  EXPECT_EQ(layout.at(8).col, layout.at(5).col);
-  EXPECT_EQ(layout.at(11).col, layout.at(7).col);
-  EXPECT_EQ(layout.at(9).col + 1, layout.at(8).col);
-  EXPECT_TRUE(room_layout("maze:my-way-home").empty());
+  // The env's own map (EnvSpec::room_map; its neighbours are checked in tests/emu).
+  const auto room_map = emu::make_env("cart:montezuma-like")->spec().room_map;
+  ASSERT_EQ(room_map.size(), 12U);
+  EXPECT_TRUE(emu::make_env("maze:my-way-home")->spec().room_map.empty());
 
   // Two of four episodes entered rooms 1 and 5, all four room 1.
-  const cv::Mat img = draw_visit_map({{1, 4}, {5, 2}}, 4, "cart:montezuma-like");
+  const cv::Mat img = draw_visit_map({{1, 4}, {5, 2}}, 4, room_map);
   EXPECT_EQ(img.cols, 5 * kCell);
   EXPECT_EQ(img.rows, kVisitMapTitlePixels + 3 * kCell);
   const cv::Vec3b all = box_colour(img, 0, 2);   // room 1
@@ -42,8 +39,7 @@ TEST(VisitMap, MontezumaLikeRoomsSitInTheirPyramid) {
 }
 
 TEST(VisitMap, RoomsWithoutALayoutAreDrawnInRowsOfEight) {
-  const cv::Mat img =
-      draw_visit_map({{0, 1}, {3, 2}, {4, 2}, {5, 2}, {6, 1}, {7, 1}, {8, 1}, {9, 1}, {12, 2}}, 2, "maze:my-way-home");
+  const cv::Mat img = draw_visit_map({{0, 1}, {3, 2}, {4, 2}, {5, 2}, {6, 1}, {7, 1}, {8, 1}, {9, 1}, {12, 2}}, 2, {});
   EXPECT_EQ(img.cols, 8 * kCell);
   EXPECT_EQ(img.rows, kVisitMapTitlePixels + 2 * kCell);
   for (int col = 0; col < 8; ++col) EXPECT_TRUE(is_green(box_colour(img, 0, col))) << col;

@@ -55,6 +55,23 @@ struct Rect {
   int height = 0;
 };
 
+// Where a room (the info value "room") sits on the game's map: row 0 at the top, column 0 at the
+// left (tools draw visit maps with it, as the paper's Figure 5).
+struct MapPlace {
+  std::int64_t room = 0;
+  int row = 0;
+  int col = 0;
+  friend bool operator==(const MapPlace&, const MapPlace&) = default;
+};
+
+// The places the info values "x" and "y" index: a width x height grid of cells of cell_units
+// info units each (the maze's floor cells). Tools count the distinct cells an episode visits.
+struct PlaceGrid {
+  int width = 0;
+  int height = 0;
+  std::int64_t cell_units = 1;
+};
+
 struct EnvSpec {
   std::string name;                       // registry name, e.g. "maze:my-way-home"
   FrameSpec frame;                        // raw frame
@@ -63,6 +80,8 @@ struct EnvSpec {
   std::vector<std::string> info_names;    // index-aligned with Env::info()
   std::optional<Rect> hud;                // score/lives area to mask, when the game has one
   int max_episode_steps = 0;              // the core's own timeout in steps; 0 = none
+  std::vector<MapPlace> room_map;         // the game's map of its rooms; empty when it has none
+  std::optional<PlaceGrid> place_grid;    // the grid x and y index, when the env has one
 };
 
 struct StepResult {

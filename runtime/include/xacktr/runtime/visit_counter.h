@@ -1,7 +1,7 @@
 // The distinct places an env's player has been in during the current episode: the number behind
 // EpisodeRecord::cells_visited and the DDS EpisodeEnd.cells_visited (docs/metrics.md).
-//   - the maze (an emu::MazeEnv, possibly under wrappers): distinct floor grid cells, from the
-//     info values x and y (map units) divided by kMazeCellUnits;
+//   - an env whose spec has a place grid (EnvSpec::place_grid; the maze: its floor cells):
+//     distinct grid cells, from the info values x and y divided by the grid's cell units;
 //   - any other env with a "room" info (console cartridges such as cart:montezuma-like): distinct
 //     values of info("room") in 0..kMaxRoomKeys-1 (others are not counted);
 //   - an env with neither: nothing is counted (count() stays 0).
@@ -19,13 +19,13 @@
 
 namespace xacktr::runtime {
 
-enum class VisitKind : std::uint8_t { kNone, kRooms, kMazeCells };
+enum class VisitKind : std::uint8_t { kNone, kRooms, kGridCells };
 
 class VisitCounter {
  public:
   static constexpr std::uint32_t kMaxRoomKeys = 1024;
 
-  // Resolves the kind from `env`'s type and info names. `env` is only inspected here.
+  // Resolves the kind from `env`'s spec (its place grid and info names). `env` is only inspected here.
   explicit VisitCounter(const emu::Env& env);
 
   [[nodiscard]] VisitKind kind() const noexcept { return kind_; }
@@ -48,10 +48,11 @@ class VisitCounter {
  private:
   VisitKind kind_ = VisitKind::kNone;
   std::size_t room_index_ = 0;  // into info(), kRooms
-  std::size_t x_index_ = 0;     // into info(), kMazeCells
+  std::size_t x_index_ = 0;     // into info(), kGridCells
   std::size_t y_index_ = 0;
-  std::int64_t grid_width_ = 0;  // cells, kMazeCells
+  std::int64_t grid_width_ = 0;  // cells, kGridCells
   std::int64_t grid_height_ = 0;
+  std::int64_t cell_units_ = 1;  // info units per cell
   std::uint32_t key_space_ = 0;
   std::vector<std::uint64_t> bits_;  // key_space_ bits
   int count_ = 0;
