@@ -64,15 +64,18 @@ void run_solve(const ExpertArgs& a) {
   const auto meta = expert::make_meta(a.env, {}, preprocess);
   expert::SolveReport report;
   expert::ExpertDataset dataset;
-  if (a.env.rfind("maze:", 0) == 0) {
+  // The maze's shortest-path expert where it applies, else the snapshot route search.
+  const auto spec_env = expert::make_dataset_env(meta, a.env);
+  if (expert::MazeSolver::applies_to(*spec_env)) {
     expert::MazeSolver solver;
     dataset = expert::solve_dataset(meta, solver, {.episodes = a.episodes, .first_seed = a.seed}, &report, {},
                                     [&](const expert::SolveReport& r) { print_progress(r, a.episodes); });
-  } else if (a.env.rfind("cart:", 0) == 0) {
-    const auto spec_env = expert::make_dataset_env(meta, a.env);
+  } else {
     expert::CartSolverOptions options = expert::default_cart_solver_options(spec_env->spec());
     if (!a.cell.empty()) options.cell = expert::parse_cell_dimensions(a.cell);
-    if (options.cell.empty()) throw_invalid_argument(a.env + ": no room/x/y/inventory/score info; give --cell");
+    if (options.cell.empty()) {
+      throw_invalid_argument(a.env + ": no room/x/y/inventory/score info for the route search; give --cell");
+    }
     options.max_iterations = a.iterations;
     options.max_search_steps = a.search_steps;
     if (a.target_score > 0.0) options.target_score = a.target_score;
@@ -108,8 +111,6 @@ void run_solve(const ExpertArgs& a) {
       started = now;
       started_cpu = now_cpu;
     });
-  } else {
-    throw_invalid_argument("no automatic expert for '" + a.env + "' (maze:... and cart:... envs have one)");
   }
   make_parent_dir(a.out);
   expert::write_dataset(a.out, dataset);
@@ -200,15 +201,20 @@ void add_expert_command(CLI::App& app) {
       ->check(CLI::Range(0.0, 0.99));
   solve->add_option("--noop-max", a->noop_max, "Random no-op start of the dataset's preprocessing (0 = none)")
       ->check(CLI::Range(0, 1000));
-  solve->add_option("--cell", a->cell, "cart: cell dimensions, e.g. room,x/8,y/8,inventory (default: from the info)");
-  solve->add_option("--iterations", a->iterations, "cart: explore phases per episode")->check(CLI::Range(1, 100000000));
-  solve->add_option("--search-steps", a->search_steps, "cart: agent steps searched per episode");
-  solve->add_option("--target-score", a->target_score, "cart: stop an episode's search at this score (0 = none)");
-  solve->add_option("--explore-steps", a->explore_steps, "cart: agent steps per explore phase")
+  solve->add_option("--cell", a->cell,
+                    "route search: cell dimensions, e.g. room,x/8,y/8,inventory (default: from the info)");
+  solve->add_option("--iterations", a->iterations, "route search: explore phases per episode")
+      ->check(CLI::Range(1, 100000000));
+  solve->add_option("--search-steps", a->search_steps, "route search: agent steps searched per episode");
+  solve->add_option("--target-score", a->target_score,
+                    "route search: stop an episode's search at this score (0 = none)");
+  solve->add_option("--explore-steps", a->explore_steps, "route search: agent steps per explore phase")
       ->check(CLI::Range(1, 100000));
-  solve->add_option("--survive-steps", a->survive_steps, "cart: steps a state must survive before it is archived")
+  solve
+      ->add_option("--survive-steps", a->survive_steps,
+                   "route search: steps a state must survive before it is archived")
       ->check(CLI::Range(0, 10000));
-  solve->add_option("--max-failures", a->max_failures, "cart: seeds without a plan before giving up");
+  solve->add_option("--max-failures", a->max_failures, "route search: seeds without a plan before giving up");
   solve->callback([a] { run_solve(*a); });
 
   auto* record = cmd->add_subcommand("record", "Record your own play (needs a display)");

@@ -144,6 +144,10 @@ double MazeSolver::distance_to_vest(const emu::MazeLevel& level, double x, doubl
   return n < 0 ? -1.0 : f.distance[static_cast<std::size_t>(n)];
 }
 
+bool MazeSolver::applies_to(const emu::Env& env) noexcept {
+  return dynamic_cast<const emu::MazeEnv*>(&emu::innermost(env)) != nullptr;
+}
+
 std::optional<std::vector<int>> MazeSolver::plan(emu::Env& env, std::uint64_t /*seed*/, Rng& rng) {
   auto* maze = dynamic_cast<emu::MazeEnv*>(&emu::innermost(env));
   if (maze == nullptr) throw_invalid_argument("maze solver: env '" + env.spec().name + "' is not a maze");

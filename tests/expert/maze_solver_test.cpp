@@ -5,6 +5,8 @@
 #include "xacktr/core/error.h"
 #include "xacktr/emu/maze_env.h"
 #include "xacktr/emu/maze_physics.h"
+#include "xacktr/emu/preprocess.h"
+#include "xacktr/emu/registry.h"
 #include "xacktr/emu/wrapper.h"
 #include "xacktr/expert/dataset_io.h"
 #include "xacktr/expert/maze_solver.h"
@@ -53,6 +55,16 @@ TEST(ExpertMazeSolver, ReachesTheVestFromTheFarthestRoomWithVariedPathsNotUnderT
 
 // At a random spawn the plan starts with one full turn in place (a person dropped at an unknown
 // place looks around first); from the fixed very-sparse start it walks off at once.
+TEST(ExpertMazeSolver, AppliesToMazesUnderTheirWrappersAndNothingElse) {
+  EXPECT_TRUE(MazeSolver::applies_to(*emu::make_env("maze:my-way-home")));
+  EXPECT_TRUE(MazeSolver::applies_to(*emu::make_preprocessed(emu::make_env("maze:my-way-home-very-sparse"), {})));
+  const auto cart = emu::make_preprocessed(emu::make_env("cart:montezuma-like"), {});
+  EXPECT_FALSE(MazeSolver::applies_to(*cart));
+  MazeSolver solver;
+  Rng rng(1);
+  EXPECT_THROW((void)solver.plan(*cart, 1, rng), Error);
+}
+
 TEST(ExpertMazeSolver, LooksAroundOnlyAtRandomSpawns) {
   const int turn_step = emu::kMazeTurnPerStep * emu::PreprocessConfig{}.frame_skip;  // tenths per agent step
   const int look_steps = (emu::kMazeHeadingSteps + turn_step - 1) / turn_step;

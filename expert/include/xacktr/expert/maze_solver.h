@@ -32,7 +32,9 @@ class MazeSolver final : public Solver {
  public:
   explicit MazeSolver(MazeSolverOptions options = {});
   [[nodiscard]] std::string name() const override { return "maze"; }
-  // Error(kInvalidArgument) unless the env's core is a MazeEnv.
+  // True when `env`'s core (under its wrappers) is a maze this solver can plan on.
+  [[nodiscard]] static bool applies_to(const emu::Env& env) noexcept;
+  // Error(kInvalidArgument) unless applies_to(env).
   std::optional<std::vector<int>> plan(emu::Env& env, std::uint64_t seed, Rng& rng) override;
 
   // Geodesic distance (map units) from (x, y) to the vest along free positions; < 0 if unknown.
