@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -42,6 +43,10 @@ void add_dataset(py::module_& m);
 // `n` envs `id` under `preprocess` (Error(kInvalidArgument) -> ValueError for a bad id or option).
 [[nodiscard]] std::vector<std::unique_ptr<emu::Env>> make_envs(const std::string& id, int n,
                                                                const emu::PreprocessConfig& preprocess);
+
+// A vector env's info dict for a batch of envs: "env_id" (the rows' env ids) and, for each row
+// whose episode ended in `episodes`, "episode_return" and "episode_length" (0 elsewhere).
+[[nodiscard]] py::dict batch_info(std::span<const int> env_ids, std::span<const runtime::EpisodeRecord> episodes);
 
 // An integer action (a Python int or a numpy integer scalar) in 0..num_actions-1; ValueError
 // for anything else (a float, an array, a huge int).

@@ -1,5 +1,7 @@
 #include <pybind11/stl.h>
 
+#include <algorithm>
+
 #include "bindings.h"
 #include "xacktr/core/error.h"
 #include "xacktr/emu/registry.h"
@@ -87,6 +89,24 @@ std::vector<std::unique_ptr<emu::Env>> make_envs(const std::string& id, int n,
   return envs;
 }
 
+py::dict batch_info(std::span<const int> env_ids, std::span<const runtime::EpisodeRecord> episodes) {
+  const auto n = static_cast<py::ssize_t>(env_ids.size());
+  py::array_t<double> returns(n);
+  py::array_t<std::int32_t> lengths(n);
+  std::fill_n(returns.mutable_data(), n, 0.0);
+  std::fill_n(lengths.mutable_data(), n, 0);
+  for (const auto& e : episodes) {
+    const auto row = std::find(env_ids.begin(), env_ids.end(), e.env_index) - env_ids.begin();
+    returns.mutable_data()[row] = e.episode_return;
+    lengths.mutable_data()[row] = e.length_steps;
+  }
+  py::dict info;
+  info["env_id"] = py::array_t<std::int32_t>(n, env_ids.data());
+  info["episode_return"] = returns;
+  info["episode_length"] = lengths;
+  return info;
+}
+
 int action_from(const py::handle& action, int num_actions) {
   const bool integer = py::isinstance<py::int_>(action) && !py::isinstance<py::bool_>(action);
   const bool numpy_integer = py::isinstance(action, py::module_::import("numpy").attr("integer"));
@@ -128,11 +148,7 @@ std::vector<int> int_array(const py::array& a, const char* what, long long lo, l
 py::array observation_array(const emu::FrameSpec& spec, const std::uint8_t* bytes, int batch, py::handle owner) {
   std::vector<py::ssize_t> shape;
   if (batch > 0) shape.push_back(batch);
-  if (spec.layout == emu::PixelLayout::kPlanar) {
-    shape.insert(shape.end(), {spec.channels, spec.height, spec.width});
-  } else {
-    shape.insert(shape.end(), {spec.height, spec.width, spec.channels});
-  }
+  for (const auto d : frame_shape(spec)) shape.push_back(d.cast<py::ssize_t>());
   py::array a(py::dtype::of<std::uint8_t>(), shape, {}, bytes, owner);
   if (owner) py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
   return a;

@@ -65,20 +65,7 @@ class PyAsyncVectorEnv {
       terminated.mutable_data()[k] = b->dones[u] != 0 && b->truncated[u] == 0;
       truncated.mutable_data()[k] = b->truncated[u] != 0;
     }
-    py::array_t<std::int32_t> ids(n, b->env_ids.data());
-    py::array_t<double> returns(n);
-    py::array_t<std::int32_t> lengths(n);
-    std::fill_n(returns.mutable_data(), n, 0.0);
-    std::fill_n(lengths.mutable_data(), n, 0);
-    for (const auto& e : b->episodes) {
-      const auto at = std::find(b->env_ids.begin(), b->env_ids.end(), e.env_index) - b->env_ids.begin();
-      returns.mutable_data()[at] = e.episode_return;
-      lengths.mutable_data()[at] = e.length_steps;
-    }
-    py::dict info;
-    info["env_id"] = ids;
-    info["episode_return"] = returns;
-    info["episode_length"] = lengths;
+    const py::dict info = batch_info(b->env_ids, b->episodes);
     return py::make_tuple(obs, rewards, terminated, truncated, info);
   }
 

@@ -9,6 +9,8 @@
 // Envs whose episode ended are reset at once: their observation is the next episode's first.
 #include <pybind11/stl.h>
 
+#include <numeric>
+
 #include "bindings.h"
 #include "xacktr/emu/registry.h"
 #include "xacktr/runtime/actor_pool.h"
@@ -39,7 +41,7 @@ class PyVectorEnv {
     next_buffer_ ^= 1U;
     std::copy(pool_->observations().begin(), pool_->observations().end(), target.begin());
     py::dict info;
-    info["env_id"] = env_ids();
+    info["env_id"] = py::array_t<std::int32_t>(num_envs_, all_ids_.data());
     return py::make_tuple(view(self, target.data()), info);
   }
 
@@ -78,6 +80,8 @@ class PyVectorEnv {
       if (b.size() != bytes) b.assign(bytes, 0);  // same env: same size, no reallocation under live views
     }
     actions_.assign(static_cast<std::size_t>(num_envs_), 0);
+    all_ids_.resize(static_cast<std::size_t>(num_envs_));
+    std::iota(all_ids_.begin(), all_ids_.end(), 0);
   }
 
   [[nodiscard]] py::array view(const py::object& self, const std::uint8_t* data) const {
@@ -98,27 +102,8 @@ class PyVectorEnv {
     }
     return out;
   }
-  [[nodiscard]] py::array_t<std::int32_t> env_ids() const {
-    py::array_t<std::int32_t> ids(num_envs_);
-    for (int i = 0; i < num_envs_; ++i) ids.mutable_data()[i] = i;
-    return ids;
-  }
   // env_id, and for the envs whose episode ended on this step its return and length (0 elsewhere).
-  [[nodiscard]] py::dict step_info() {
-    py::array_t<double> returns(num_envs_);
-    py::array_t<std::int32_t> lengths(num_envs_);
-    std::fill_n(returns.mutable_data(), num_envs_, 0.0);
-    std::fill_n(lengths.mutable_data(), num_envs_, 0);
-    for (const auto& e : pool_->take_finished_episodes()) {
-      returns.mutable_data()[e.env_index] = e.episode_return;
-      lengths.mutable_data()[e.env_index] = e.length_steps;
-    }
-    py::dict info;
-    info["env_id"] = env_ids();
-    info["episode_return"] = returns;
-    info["episode_length"] = lengths;
-    return info;
-  }
+  [[nodiscard]] py::dict step_info() { return batch_info(all_ids_, pool_->take_finished_episodes()); }
 
   std::string id_;
   int num_envs_;
@@ -132,6 +117,7 @@ class PyVectorEnv {
   std::array<std::vector<std::uint8_t>, 2> buffers_;
   unsigned next_buffer_ = 0;
   std::vector<int> actions_;
+  std::vector<int> all_ids_;  // 0..num_envs-1: every row of a batch
 };
 
 }  // namespace
