@@ -15,6 +15,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev
   libreaderwriterqueue-dev libconcurrentqueue-dev libboost-dev
   python3-dev pybind11-dev python3-numpy
+  libopenmpi-dev openmpi-bin
 )
 if [ "${1:-}" = --test ]; then
   packages+=(libblas3 liblapack3 libopenblas0-pthread libblis4-serial clang-14 libclang-rt-14-dev python3-pytest python3-torch)

@@ -12,6 +12,23 @@ foreach(module nn kfac expert metrics runtime)
   endif()
 endforeach()
 
+# Data-parallel training over Open MPI (tests/mpi): one GoogleTest executable that mpiexec runs
+# on 2 ranks (root needs Open MPI's OMPI_ALLOW_RUN_AS_ROOT pair, 2 ranks on 2 cores
+# --oversubscribe), and the tool under mpirun, a killed rank included.
+if(XACKTR_HAVE_MPI)
+  add_executable(xacktr_mpi_tests mpi/mpi_communicator_test.cpp mpi/mpi_trainer_test.cpp)
+  target_include_directories(xacktr_mpi_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/runtime)
+  target_link_libraries(xacktr_mpi_tests PRIVATE xacktr::runtime xacktr_test_support GTest::gtest_main)
+  set(mpi_env "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  add_test(NAME mpi.two_ranks COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe -np 2 $<TARGET_FILE:xacktr_mpi_tests>)
+  set_tests_properties(mpi.two_ranks PROPERTIES TIMEOUT 300 ENVIRONMENT "${mpi_env}")
+  if(TARGET xacktr)
+    add_test(NAME mpi.cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_cli_test.sh ${MPIEXEC_EXECUTABLE}
+                                  $<TARGET_FILE:xacktr> ${CMAKE_CURRENT_BINARY_DIR}/mpi_work)
+    set_tests_properties(mpi.cli PROPERTIES TIMEOUT 300 ENVIRONMENT "${mpi_env}")
+  endif()
+endif()
+
 # The command-line tool end to end (release-type builds only: the tsan preset builds no apps).
 if(TARGET xacktr)
   add_test(NAME cli.end_to_end

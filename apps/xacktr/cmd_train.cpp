@@ -16,6 +16,7 @@
 #include "xacktr/metrics/exporter.h"
 #include "xacktr/nn/build_info.h"
 #include "xacktr/runtime/actor_pool.h"
+#include "xacktr/runtime/communicator.h"
 #include "xacktr/runtime/plot.h"
 #include "xacktr/runtime/trainer.h"
 
@@ -51,6 +52,27 @@ extern "C" void handle_stop_signal(int /*signal*/) {
   if (g_trainer != nullptr) g_trainer->stop();
 }
 
+// Trains with SIGINT/SIGTERM asking for a clean stop at the next update boundary.
+runtime::TrainProgress run_with_stop_signals(runtime::Trainer& trainer) {
+  g_trainer = &trainer;
+  std::signal(SIGINT, handle_stop_signal);
+  std::signal(SIGTERM, handle_stop_signal);
+  const runtime::TrainProgress p = trainer.run();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  g_trainer = nullptr;
+  return p;
+}
+
+// A rank other than 0: the same training, without output, metrics or files of its own.
+void train_quietly(runtime::TrainConfig config, std::unique_ptr<runtime::Communicator> rank, bool resume) {
+  config.progress_bar = false;
+  runtime::TrainerHooks hooks;
+  hooks.ranks = std::move(rank);
+  runtime::Trainer trainer(std::move(config), std::move(hooks), resume);
+  if (run_with_stop_signals(trainer).interrupted) throw CLI::RuntimeError(static_cast<int>(ExitCode::kInterrupted));
+}
+
 // The configuration before the flags: --config if given; when resuming without it, the run's own
 // <out>/config.json (written when the run started), so that a resume continues with the run's
 // settings even if this build's defaults differ; otherwise the defaults.
@@ -64,7 +86,38 @@ runtime::TrainConfig base_config(const TrainArgs& a) {
   return runtime::load_train_config(run_config);
 }
 
+// The rank of this process when mpirun started it (docs/scale-out.md), else none. Every rank
+// runs the same command; rank 0 alone prints, publishes metrics and writes the run folder.
+std::unique_ptr<runtime::Communicator> join_mpi_job() {
+  if (!runtime::launched_by_mpirun()) return nullptr;
+  auto world = runtime::make_mpi_communicator();
+  if (world->size() == 1) return nullptr;
+  return world;
+}
+
+void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> world);
+
 void run_train(const TrainArgs& a) {
+  auto world = join_mpi_job();
+  if (!world) return train_ranks(a, nullptr);
+  const int ranks = world->size();
+  try {
+    train_ranks(a, std::move(world));
+  } catch (const CLI::RuntimeError&) {
+    throw;  // every rank stopped at the same update (interrupted): a clean exit on each
+  } catch (const std::exception& e) {
+    // The peers may be waiting in a collective for this rank: end the whole job.
+    const auto* error = dynamic_cast<const Error*>(&e);
+    const int code = static_cast<int>(error != nullptr ? error->exit_code() : ExitCode::kFailure);
+    log_error(std::string("this rank of ") + std::to_string(ranks) + " failed, ending the MPI job: " + e.what());
+    runtime::mpi_abort(code);
+    throw;
+  }
+}
+
+void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> world) {
+  const int rank = world ? world->rank() : 0;
+  const int ranks = world ? world->size() : 1;
   runtime::TrainConfig config = base_config(a);
   if (!a.env.empty()) config.env = a.env;
   if (!a.expert.empty()) config.expert_path = a.expert;
@@ -81,12 +134,17 @@ void run_train(const TrainArgs& a) {
   if (a.clip_rewards) config.clip_rewards = true;
   if (a.eval_interval >= 0) config.eval_interval_updates = a.eval_interval;
   config.validate();
+  if (rank != 0) return train_quietly(std::move(config), std::move(world), a.resume);
 
   std::printf("xacktr train: %s, %d envs x %d steps, %s frames, expert %s (%s), optimizer %s, out %s\n",
               config.env.c_str(), config.num_envs, config.rollout_steps, std::to_string(config.total_frames).c_str(),
               config.expert_path.empty() ? "none" : config.expert_path.c_str(),
               std::string(nn::to_string(config.expert_advantage)).c_str(), runtime::to_string(config.optimizer),
               config.out_dir.string().c_str());
+  if (ranks > 1) {
+    std::printf("data-parallel: %d ranks (%s), %d envs and %d expert samples each\n", ranks, world->transport(),
+                config.num_envs / ranks, config.expert_batch / ranks);
+  }
   std::printf("nn kernels: %s\n", nn::simd_instruction_sets().c_str());
   std::printf("K-FAC eigendecompositions: %s\n", kfac::eigendecomposition_backend().c_str());
   std::fflush(stdout);
@@ -143,14 +201,9 @@ void run_train(const TrainArgs& a) {
                                                   .cells_visited = static_cast<std::uint32_t>(e.cells_visited)});
     };
   }
+  hooks.ranks = std::move(world);
   runtime::Trainer trainer(config, std::move(hooks), a.resume);
-  g_trainer = &trainer;
-  std::signal(SIGINT, handle_stop_signal);
-  std::signal(SIGTERM, handle_stop_signal);
-  const runtime::TrainProgress p = trainer.run();
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
-  g_trainer = nullptr;
+  const runtime::TrainProgress p = run_with_stop_signals(trainer);
   const auto t = trainer.time_breakdown();
   std::printf("%s: %lld updates, %lld frames, %lld episodes, return mean %.3f median %.3f, %.0f frames/s\n",
               p.interrupted ? "stopped" : "done", static_cast<long long>(p.update), static_cast<long long>(p.frames),

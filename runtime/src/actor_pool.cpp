@@ -65,7 +65,8 @@ ActorPool::~ActorPool() {
 
 void ActorPool::reset_env(int i, std::uint8_t* target) {
   auto& env = *envs_[static_cast<std::size_t>(i)];
-  const std::uint64_t seed = episode_seed(options_.seed, i, counters_[static_cast<std::size_t>(i)].episodes);
+  const std::uint64_t seed =
+      episode_seed(options_.seed, options_.first_env_index + i, counters_[static_cast<std::size_t>(i)].episodes);
   if (options_.reset_fn) {
     options_.reset_fn(i, env, seed);
   } else {
@@ -96,7 +97,7 @@ void ActorPool::step_slice(int thread, std::span<const int> actions, std::uint8_
     truncated_[u] = r.terminal && r.truncated ? 1 : 0;
     visits_[u].visit(*envs_[u]);
     if (r.terminal) {
-      finished_scratch_[u] = {.env_index = i,
+      finished_scratch_[u] = {.env_index = options_.first_env_index + i,
                               .episode_index = c.episodes,
                               .episode_return = c.episode_return,
                               .length_steps = c.episode_length,

@@ -14,9 +14,10 @@ ActorPoolSource::ActorPoolSource(std::vector<std::unique_ptr<emu::Env>> envs, Ac
     : options_(std::move(options)) {
   if (options_.frame_skip < 1) throw_invalid_argument("frame_skip must be at least 1");
   const int n = static_cast<int>(envs.size());
-  ActorPoolOptions pool_options{.threads = options_.actor_threads, .seed = options_.seed};
+  ActorPoolOptions pool_options{
+      .threads = options_.actor_threads, .seed = options_.seed, .first_env_index = options_.first_env_index};
   if (options_.resetter) {
-    for (int i = 0; i < n; ++i) reset_rngs_.emplace_back(episode_seed(options_.seed, i, -1));
+    for (int i = 0; i < n; ++i) reset_rngs_.emplace_back(episode_seed(options_.seed, options_.first_env_index + i, -1));
     pool_options.reset_fn = [this](int i, emu::Env& env, std::uint64_t seed) {
       Rng& rng = reset_rngs_[static_cast<std::size_t>(i)];
       if (rng.uniform_float() < options_.reset_probability) {
@@ -39,7 +40,8 @@ void ActorPoolSource::collect(Rollout& r, ActingPolicy& policy, std::int64_t fra
     throw_invalid_argument("rollout is not shaped for this source's envs");
   }
   const std::size_t batch_bytes = n * r.obs_bytes;
-  const std::int64_t per_step_frames = static_cast<std::int64_t>(n) * options_.frame_skip;
+  const std::int64_t run_envs = options_.run_envs > 0 ? options_.run_envs : static_cast<std::int64_t>(n);
+  const std::int64_t per_step_frames = run_envs * options_.frame_skip;
   auto slot = [&](int t) {
     return std::span<std::uint8_t>(r.obs.data() + static_cast<std::size_t>(t) * batch_bytes, batch_bytes);
   };

@@ -21,4 +21,27 @@ void SyntheticExpertSource::next(std::size_t k, Rng& rng, expert::ExpertBatch& o
   }
 }
 
+namespace {
+
+template <typename T>
+void take_slice(const std::vector<T>& whole, std::size_t first, std::size_t count, std::vector<T>& out) {
+  const auto begin = whole.begin() + static_cast<std::ptrdiff_t>(first);
+  out.assign(begin, begin + static_cast<std::ptrdiff_t>(count));
+}
+
+}  // namespace
+
+void RankSliceExpertSource::next(std::size_t k, Rng& rng, expert::ExpertBatch& out) {
+  inner_->next(k * static_cast<std::size_t>(ranks_), rng, whole_);
+  const std::size_t first = k * static_cast<std::size_t>(rank_);
+  const std::size_t bytes = whole_.spec.bytes();
+  out.size = k;
+  out.spec = whole_.spec;
+  take_slice(whole_.observations, first * bytes, k * bytes, out.observations);
+  take_slice(whole_.actions, first, k, out.actions);
+  take_slice(whole_.returns, first, k, out.returns);
+  take_slice(whole_.trajectory_ids, first, k, out.trajectory_ids);
+  take_slice(whole_.step_ids, first, k, out.step_ids);
+}
+
 }  // namespace xacktr::runtime

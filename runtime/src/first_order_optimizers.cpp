@@ -15,7 +15,8 @@ class FirstOrderOptimizer : public Optimizer {
   FirstOrderOptimizer(float max_grad_norm, std::size_t param_count, float initial_state)
       : max_grad_norm_(max_grad_norm), state_(param_count, initial_state) {}
 
-  RolloutObservation observe_rollout(nn::Network& /*network*/, nn::Workspace& /*ws*/, int /*batch*/) override {
+  RolloutObservation observe_rollout(nn::Network& /*network*/, nn::Workspace& /*ws*/,
+                                     const Rollout& /*rollout*/) override {
     return {};
   }
 

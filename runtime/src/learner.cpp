@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <chrono>
 
+#include "rank_order_sum.h"
 #include "wall_clock.h"
 #include "xacktr/core/error.h"
+#include "xacktr/core/hash.h"
 #include "xacktr/nn/losses.h"
 
 namespace xacktr::runtime {
@@ -12,20 +14,24 @@ namespace xacktr::runtime {
 using detail::seconds_since;
 
 Learner::Learner(const nn::Architecture& arch, const TrainConfig& config, std::span<const float> initial_params,
-                 std::uint64_t seed)
+                 std::uint64_t seed, Communicator* ranks)
     : config_(config),
+      ranks_(ranks != nullptr && ranks->size() > 1 ? ranks : nullptr),
+      share_(1.0F / static_cast<float>(ranks_ != nullptr ? ranks_->size() : 1)),
       network_(arch),
-      optimizer_(make_optimizer(config, network_.layout(), seed)),
-      rollout_ws_(network_.layout(), config.num_envs * config.rollout_steps, nn::WorkspaceMode::kTraining) {
+      optimizer_(make_optimizer(config, network_.layout(), seed, ranks_)),
+      rollout_ws_(network_.layout(), rank_share(config.num_envs, ranks_) * config.rollout_steps,
+                  nn::WorkspaceMode::kTraining) {
   network_.set_params(initial_params);
   network_.set_threads(config.nn_threads);
+  const int expert_batch = rank_share(config.expert_batch, ranks_);
   if (!config.expert_path.empty() || config.expert_coef > 0.0F) {
-    expert_ws_ = std::make_unique<nn::Workspace>(network_.layout(), config.expert_batch, nn::WorkspaceMode::kTraining);
+    expert_ws_ = std::make_unique<nn::Workspace>(network_.layout(), expert_batch, nn::WorkspaceMode::kTraining);
   }
   const auto& layout = network_.layout();
-  const int rollout_batch = config.num_envs * config.rollout_steps;
-  grads_.assign(layout.param_count(), 0.0F);
-  const auto max_batch = static_cast<std::size_t>(std::max(rollout_batch, config.expert_batch));
+  const int rollout_batch = rollout_ws_.max_batch();
+  grads_.assign(layout.param_count() + kReportedLosses, 0.0F);
+  const auto max_batch = static_cast<std::size_t>(std::max(rollout_batch, expert_batch));
   d_logits_.assign(max_batch * static_cast<std::size_t>(layout.num_actions()), 0.0F);
   d_values_.assign(max_batch, 0.0F);
   returns_.assign(max_batch, 0.0F);
@@ -44,7 +50,7 @@ LearnerStats Learner::update(const Rollout& rollout, const expert::ExpertBatch* 
   auto start = std::chrono::steady_clock::now();
   network_.forward(rollout_ws_, rollout.obs, batch);
   stats.seconds.forward = seconds_since(start);
-  const RolloutObservation seen = optimizer_->observe_rollout(network_, rollout_ws_, batch);
+  const RolloutObservation seen = optimizer_->observe_rollout(network_, rollout_ws_, rollout);
   stats.statistics_samples = seen.samples;
   stats.seconds.fisher = seen.fisher_seconds;
   stats.seconds.statistics = seen.statistics_seconds;
@@ -57,14 +63,17 @@ LearnerStats Learner::update(const Rollout& rollout, const expert::ExpertBatch* 
   const nn::LossReport a2c = nn::a2c_loss<float>(
       rollout_ws_.logits(), rollout_ws_.values(), rollout.actions, std::span<const float>(returns_.data(), n),
       {.value_coef = config_.value_coef, .entropy_coef = config_.entropy_coef}, d_logits, d_values);
+  // The run's loss is the mean over every rank's samples: this rank's mean times its share.
+  const std::span<float> grads(grads_.data(), layout.param_count());
+  const float a2c_scale = config_.a2c_coef * share_;
   if (config_.a2c_coef > 0.0F) {
-    if (config_.a2c_coef != 1.0F) {
-      for (float& d : d_logits) d *= config_.a2c_coef;
-      for (float& d : d_values) d *= config_.a2c_coef;
+    if (a2c_scale != 1.0F) {
+      for (float& d : d_logits) d *= a2c_scale;
+      for (float& d : d_values) d *= a2c_scale;
     }
-    network_.backward(rollout_ws_, d_logits, d_values, grads_);
+    network_.backward(rollout_ws_, d_logits, d_values, grads);
   } else {
-    std::fill(grads_.begin(), grads_.end(), 0.0F);
+    std::fill(grads.begin(), grads.end(), 0.0F);
   }
   stats.seconds.backward = seconds_since(start);
 
@@ -80,18 +89,55 @@ LearnerStats Learner::update(const Rollout& rollout, const expert::ExpertBatch* 
     network_.forward(*expert_ws_, expert->observations, static_cast<int>(k));
     const nn::LossReport ex =
         nn::expert_loss<float>(expert_ws_->logits(), expert_ws_->values(), expert->actions, expert->returns,
-                               {.advantage = config_.expert_advantage, .lambda = config_.expert_coef},
+                               {.advantage = config_.expert_advantage, .lambda = config_.expert_coef * share_},
                                std::span(d_logits_.data(), actions * k));
-    network_.backward(*expert_ws_, std::span<const float>(d_logits_.data(), actions * k), {}, grads_,
+    network_.backward(*expert_ws_, std::span<const float>(d_logits_.data(), actions * k), {}, grads,
                       {.accumulate = true});
     stats.expert_loss = ex.expert;
     stats.seconds.expert = seconds_since(start);
   }
 
+  if (ranks_ != nullptr) sum_across_ranks(stats);
   start = std::chrono::steady_clock::now();
-  stats.report = optimizer_->step(network_, grads_);
+  stats.report = optimizer_->step(network_, grads);
   stats.seconds.step = seconds_since(start);
+  if (ranks_ != nullptr && stats.report.update_index % kParameterCheckInterval == 0) check_ranks_agree(stats);
   return stats;
+}
+
+// The gradient and the reported losses, summed over the ranks in one message (the losses are
+// per-rank means: their share of the run's mean).
+void Learner::sum_across_ranks(LearnerStats& stats) {
+  const std::size_t p = network_.layout().param_count();
+  grads_[p] = static_cast<float>(stats.policy_loss) * share_;
+  grads_[p + 1] = static_cast<float>(stats.value_loss) * share_;
+  grads_[p + 2] = static_cast<float>(stats.entropy) * share_;
+  grads_[p + 3] = static_cast<float>(stats.expert_loss) * share_;
+  ranks_->sum(grads_);
+  stats.policy_loss = grads_[p];
+  stats.value_loss = grads_[p + 1];
+  stats.entropy = grads_[p + 2];
+  stats.expert_loss = grads_[p + 3];
+}
+
+// Replicas that stop agreeing would go on training different networks: a clear error instead.
+void Learner::check_ranks_agree(const LearnerStats& stats) {
+  const std::span<const float> params = network_.params();
+  const std::uint64_t h = hash64(detail::bytes_of(params));
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(&h);
+  if (!ranks_->all_equal(std::span(bytes, sizeof h))) {
+    throw Error(ErrorKind::kInternal, "the ranks' parameters differ after update " +
+                                          std::to_string(stats.report.update_index) +
+                                          " (a rank runs another build, library or config)");
+  }
+}
+
+int rank_share(int total, const Communicator* ranks) {
+  const int n = ranks != nullptr ? ranks->size() : 1;
+  if (n < 1 || total % n != 0) {
+    throw_invalid_argument(std::to_string(total) + " cannot be split evenly over " + std::to_string(n) + " ranks");
+  }
+  return total / n;
 }
 
 void Learner::save_state(ByteWriter& out) const { optimizer_->save_state(out); }

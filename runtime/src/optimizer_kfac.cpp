@@ -32,13 +32,19 @@ StepReport::Kind report_kind(kfac::UpdateReport::Kind kind) {
   return StepReport::Kind::kSkipped;
 }
 
+// Statistics in a data-parallel run: every rank draws the same subset of the whole run's rollout
+// (the Fisher Rng is seeded alike everywhere), the ranks all-gather the observations of the
+// picked samples they hold, and every rank runs the forward and sampled-Fisher pass on all of
+// them: the same factors on every rank, and the same samples a single process of the run's envs
+// would pick (only the forward's batch size differs: rounding).
 class KfacLearnerOptimizer final : public Optimizer {
  public:
-  KfacLearnerOptimizer(const TrainConfig& config, const nn::NetworkLayout& layout, std::uint64_t seed)
-      : config_(config.kfac), kfac_(kfac_shapes(layout), config.kfac), fisher_rng_(seed) {
+  KfacLearnerOptimizer(const TrainConfig& config, const nn::NetworkLayout& layout, std::uint64_t seed,
+                       Communicator* ranks)
+      : config_(config.kfac), kfac_(kfac_shapes(layout), config.kfac), fisher_rng_(seed), ranks_(ranks) {
     const int rollout_batch = config.num_envs * config.rollout_steps;
     const int stats_batch = kfac::statistics_sample_count(rollout_batch, config.kfac);
-    if (stats_batch < rollout_batch) {
+    if (stats_batch < rollout_batch || ranks_ != nullptr) {
       stats_ws_ = std::make_unique<nn::Workspace>(layout, stats_batch, nn::WorkspaceMode::kTraining);
     }
     const auto rows = static_cast<std::size_t>(rollout_batch);
@@ -49,27 +55,21 @@ class KfacLearnerOptimizer final : public Optimizer {
   [[nodiscard]] OptimizerKind kind() const noexcept override { return OptimizerKind::kKfac; }
   [[nodiscard]] kfac::KfacOptimizer& kfac() noexcept { return kfac_; }
 
-  RolloutObservation observe_rollout(nn::Network& network, nn::Workspace& ws, int batch) override {
+  RolloutObservation observe_rollout(nn::Network& network, nn::Workspace& ws, const Rollout& rollout) override {
     if (!kfac_.statistics_due()) return {};
     RolloutObservation seen;
-    const int picked = kfac::statistics_sample_count(batch, config_);
     auto start = std::chrono::steady_clock::now();
-    nn::Workspace* stats_ws = &ws;
-    if (picked < batch) {
-      if (!stats_ws_ || picked > stats_ws_->max_batch()) throw_invalid_argument("kfac: rollout larger than configured");
-      kfac::choose_statistics_samples(batch, picked, fisher_rng_, stats_pick_);
-      // The subset's forward results are the rollout forward's: copied, not computed again.
-      stats_ws_->gather_examples(ws, stats_pick_);
-      stats_ws = stats_ws_.get();
-    }
-    fisher_pass(network, *stats_ws, picked);
+    int picked = 0;
+    nn::Workspace& stats_ws =
+        ranks_ != nullptr ? gather_across_ranks(network, rollout, picked) : gather_local(ws, rollout.samples(), picked);
+    fisher_pass(network, stats_ws, picked);
     seen.fisher_seconds = seconds_since(start);
     start = std::chrono::steady_clock::now();
     std::vector<kfac::ConstMatrixView> a_rows;
     std::vector<kfac::ConstMatrixView> g_rows;
     for (std::size_t l = 0; l < network.layout().num_layers(); ++l) {
-      a_rows.push_back(stats_ws->layer_inputs(l));
-      g_rows.push_back(stats_ws->output_grads(l));
+      a_rows.push_back(stats_ws.layer_inputs(l));
+      g_rows.push_back(stats_ws.output_grads(l));
     }
     (void)kfac_.accumulate_all_statistics(a_rows, g_rows, picked);
     seen.statistics_seconds = seconds_since(start);
@@ -114,6 +114,51 @@ class KfacLearnerOptimizer final : public Optimizer {
   }
 
  private:
+  // The rollout's own workspace, or the picked subset's forward results gathered from it.
+  nn::Workspace& gather_local(nn::Workspace& ws, int batch, int& picked) {
+    picked = kfac::statistics_sample_count(batch, config_);
+    if (picked == batch) return ws;
+    if (!stats_ws_ || picked > stats_ws_->max_batch()) throw_invalid_argument("kfac: rollout larger than configured");
+    kfac::choose_statistics_samples(batch, picked, fisher_rng_, stats_pick_);
+    // The subset's forward results are the rollout forward's: copied, not computed again.
+    stats_ws_->gather_examples(ws, stats_pick_);
+    return *stats_ws_;
+  }
+
+  // The picked samples of the whole run's rollout (rank r holds envs [r n, (r + 1) n) of each
+  // step; run index t * N + e), their observations all-gathered and put through a forward.
+  nn::Workspace& gather_across_ranks(nn::Network& network, const Rollout& rollout, int& picked) {
+    const int ranks = ranks_->size();
+    const int run_envs = rollout.envs * ranks;
+    const int batch = rollout.samples() * ranks;
+    picked = kfac::statistics_sample_count(batch, config_);
+    if (!stats_ws_ || picked > stats_ws_->max_batch()) throw_invalid_argument("kfac: rollout larger than configured");
+    kfac::choose_statistics_samples(batch, picked, fisher_rng_, stats_pick_);
+    const std::size_t bytes = rollout.obs_bytes;
+    std::vector<std::uint8_t> mine;
+    for (const std::uint32_t g : stats_pick_) {
+      const int t = static_cast<int>(g) / run_envs;
+      const int e = static_cast<int>(g) % run_envs;
+      if (e / rollout.envs != ranks_->rank()) continue;
+      const auto local = static_cast<std::size_t>(t * rollout.envs + e % rollout.envs);
+      mine.insert(mine.end(), rollout.obs.begin() + static_cast<std::ptrdiff_t>(local * bytes),
+                  rollout.obs.begin() + static_cast<std::ptrdiff_t>((local + 1) * bytes));
+    }
+    const auto all = ranks_->all_gather(mine);
+    std::vector<std::size_t> cursor(all.size(), 0);
+    picked_obs_.resize(static_cast<std::size_t>(picked) * bytes);
+    auto out = picked_obs_.begin();
+    for (const std::uint32_t g : stats_pick_) {
+      const auto owner = static_cast<std::size_t>((static_cast<int>(g) % run_envs) / rollout.envs);
+      if (cursor[owner] + bytes > all[owner].size())
+        throw Error(ErrorKind::kInternal, "kfac: a rank sent too few samples");
+      out = std::copy_n(all[owner].begin() + static_cast<std::ptrdiff_t>(cursor[owner]), bytes, out);
+      cursor[owner] += bytes;
+    }
+    network.forward(*stats_ws_, picked_obs_, picked);
+    return *stats_ws_;
+  }
+
   void fisher_pass(nn::Network& network, nn::Workspace& ws, int batch) {
     const auto actions = static_cast<std::size_t>(network.layout().num_actions());
     const auto n = static_cast<std::size_t>(batch);
@@ -128,6 +173,8 @@ class KfacLearnerOptimizer final : public Optimizer {
   kfac::KfacConfig config_;
   kfac::KfacOptimizer kfac_;
   Rng fisher_rng_;
+  Communicator* ranks_;  // data-parallel runs only (learner thread)
+  std::vector<std::uint8_t> picked_obs_;
   // Statistics subset (when fewer than the rollout's samples): its workspace (gathered from the
   // rollout's) and sample indices; the sampled-Fisher output gradients.
   std::unique_ptr<nn::Workspace> stats_ws_;
@@ -147,10 +194,11 @@ std::vector<kfac::LayerShape> kfac_shapes(const nn::NetworkLayout& layout) {
 }
 
 std::unique_ptr<Optimizer> make_optimizer(const TrainConfig& config, const nn::NetworkLayout& layout,
-                                          std::uint64_t seed) {
+                                          std::uint64_t seed, Communicator* ranks) {
+  if (ranks != nullptr && ranks->size() == 1) ranks = nullptr;
   switch (config.optimizer) {
     case OptimizerKind::kKfac:
-      return std::make_unique<KfacLearnerOptimizer>(config, layout, seed);
+      return std::make_unique<KfacLearnerOptimizer>(config, layout, seed, ranks);
     case OptimizerKind::kSgd:
       return make_sgd_optimizer(config.sgd, layout.param_count());
     case OptimizerKind::kRmsprop:

@@ -13,24 +13,17 @@ namespace {
 
 // A TRUN file of any readable version; with `arch`, it must belong to that network (content hash).
 struct OpenedRun {
-  std::vector<std::uint8_t> bytes;
   std::uint32_t version = 0;
   std::uint64_t content_hash = 0;
-  std::size_t payload_offset = 0;
-  std::size_t payload_size = 0;
+  std::span<const std::uint8_t> payload;
 };
 
-OpenedRun open_run(const std::filesystem::path& path, const nn::Architecture* arch) {
-  OpenedRun run;
-  run.bytes = read_file(path);
+OpenedRun open_run(std::span<const std::uint8_t> bytes, const std::filesystem::path& path,
+                   const nn::Architecture* arch) {
   FormatExpectation expect{.kind = "TRUN", .version = kRunStateVersion, .min_version = kOldestModelVersion};
   if (arch != nullptr) expect.content_hash = arch->hash();
-  const auto opened = open_format(run.bytes, path.string(), expect);
-  run.version = opened.header.version;
-  run.content_hash = opened.header.content_hash;
-  run.payload_offset = static_cast<std::size_t>(opened.payload.data() - run.bytes.data());
-  run.payload_size = opened.payload.size();
-  return run;
+  const auto opened = open_format(bytes, path.string(), expect);
+  return {.version = opened.header.version, .content_hash = opened.header.content_hash, .payload = opened.payload};
 }
 
 void check_resumable(const std::filesystem::path& path, std::uint32_t version) {
@@ -46,8 +39,8 @@ void check_resumable(const std::filesystem::path& path, std::uint32_t version) {
 
 }  // namespace
 
-void save_run_state(const std::filesystem::path& path, const nn::Architecture& arch, const Learner& learner,
-                    const ExperienceSource& source, const RunBook& book) {
+std::vector<std::uint8_t> run_state_bytes(const nn::Architecture& arch, const Learner& learner,
+                                          const ExperienceSource& source, const RunBook& book, int ranks) {
   std::vector<std::uint8_t> out;
   const auto at = begin_format(out, "TRUN", kRunStateVersion, arch.hash());
   ByteWriter w(out);
@@ -62,21 +55,23 @@ void save_run_state(const std::filesystem::path& path, const nn::Architecture& a
   for (double v : book.recent_returns) w.put(v);
   put_rng(w, book.action_rng);
   put_rng(w, book.expert_rng);
+  w.put(static_cast<std::uint32_t>(ranks));
   source.save_state(w);
   finish_format(out, at);
-  std::filesystem::create_directories(path.parent_path());
-  write_file_atomic(path, out);
+  return out;
 }
 
-void check_run_state(const std::filesystem::path& path, const nn::Architecture& arch) {
-  check_resumable(path, open_run(path, &arch).version);
+void check_run_state(const std::filesystem::path& path, std::span<const std::uint8_t> bytes,
+                     const nn::Architecture& arch) {
+  check_resumable(path, open_run(bytes, path, &arch).version);
 }
 
-void load_run_state(const std::filesystem::path& path, const nn::Architecture& arch, Learner& learner,
-                    ExperienceSource& source, RunBook& book) {
-  const OpenedRun run = open_run(path, &arch);
+void load_run_state(const std::filesystem::path& path, std::span<const std::uint8_t> bytes,
+                    const nn::Architecture& arch, Learner& learner, ExperienceSource& source, RunBook& book,
+                    int ranks) {
+  const OpenedRun run = open_run(bytes, path, &arch);
   check_resumable(path, run.version);
-  ByteReader r(std::span(run.bytes).subspan(run.payload_offset, run.payload_size), path.string());
+  ByteReader r(run.payload, path.string());
   if (r.get_string() != arch.describe()) r.fail("architecture differs from this run's");
   std::vector<float> params(learner.params().size());
   r.get_array(std::span(params), "parameters");
@@ -98,6 +93,13 @@ void load_run_state(const std::filesystem::path& path, const nn::Architecture& a
   for (std::uint32_t i = 0; i < window; ++i) loaded.recent_returns.push_back(r.get_finite<double>("recent return"));
   loaded.action_rng = get_rng(r);
   loaded.expert_rng = get_rng(r);
+  const std::uint32_t written_ranks = run.version >= 4 ? r.get_in_range<std::uint32_t>(1, 1U << 20U, "rank count") : 1;
+  if (written_ranks != static_cast<std::uint32_t>(ranks)) {
+    r.fail("written by a run of " + std::to_string(written_ranks) + " rank(s), and this run has " +
+           std::to_string(ranks) +
+           (written_ranks > 1 ? ": resume it with mpirun -np " + std::to_string(written_ranks)
+                              : ": resume it without mpirun"));
+  }
   source.load_state(r);
   r.expect_end();
   book = std::move(loaded);
@@ -105,8 +107,9 @@ void load_run_state(const std::filesystem::path& path, const nn::Architecture& a
 
 std::vector<float> load_run_params(const std::filesystem::path& path, const nn::Architecture& arch,
                                    std::size_t param_count) {
-  const OpenedRun run = open_run(path, nullptr);
-  ByteReader r(std::span(run.bytes).subspan(run.payload_offset, run.payload_size), path.string());
+  const std::vector<std::uint8_t> bytes = read_file(path);
+  const OpenedRun run = open_run(bytes, path, nullptr);
+  ByteReader r(run.payload, path.string());
   const std::string described = r.get_string();
   if (described != arch.describe() || run.content_hash != arch.hash()) {
     throw_bad_input(path.string(), "its network (" + described + ") does not match config.json's env and settings");

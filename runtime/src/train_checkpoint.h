@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <span>
 #include <vector>
 
 #include "xacktr/core/rng.h"
@@ -16,9 +17,11 @@
 namespace xacktr::runtime::detail {
 
 // Version 2 added the per-env visited rooms/cells (EpisodeRecord::cells_visited), version 3 the
-// optimizer's name before its state (version 2 is K-FAC's). Trainer resume reads versions 2 and
-// 3; load_run_model (parameters only, which sit at the same place in every version) reads 1..this.
-inline constexpr std::uint32_t kRunStateVersion = 3;
+// optimizer's name before its state (version 2 is K-FAC's), version 4 the rank count of a
+// data-parallel run before the source state (1 for one process; older versions are 1). Trainer
+// resume reads versions 2..this; load_run_model (parameters only, which sit at the same place in
+// every version) reads 1..this.
+inline constexpr std::uint32_t kRunStateVersion = 4;
 inline constexpr std::uint32_t kOldestResumableVersion = 2;
 inline constexpr std::uint32_t kOldestModelVersion = 1;
 inline constexpr std::size_t kReturnWindow = 100;
@@ -34,22 +37,24 @@ struct RunBook {
   Rng expert_rng;
 };
 
-// Writes the whole state atomically (write_file_atomic). Between updates only: the learner
-// thread must not be running an update.
-void save_run_state(const std::filesystem::path& path, const nn::Architecture& arch, const Learner& learner,
-                    const ExperienceSource& source, const RunBook& book);
+// The whole state as a TRUN file's bytes, of a run of `ranks` ranks. Between updates only: the
+// learner thread must not be running an update. Collective in a data-parallel run (the source
+// gathers every rank's envs).
+[[nodiscard]] std::vector<std::uint8_t> run_state_bytes(const nn::Architecture& arch, const Learner& learner,
+                                                        const ExperienceSource& source, const RunBook& book, int ranks);
 
-// Checks `path` as a checkpoint of `arch` (header, size, checksum, content hash, version) without
-// restoring anything: the Trainer calls it before it builds envs and the learner, so a damaged
-// file is refused in milliseconds. Error(kBadInput/kIo) as load_run_state.
-void check_run_state(const std::filesystem::path& path, const nn::Architecture& arch);
+// Checks `bytes` (read from `path`) as a checkpoint of `arch` (header, size, checksum, content
+// hash, version) without restoring anything: the Trainer calls it before it builds envs and the
+// learner, so a damaged file is refused in milliseconds. Error(kBadInput) as load_run_state.
+void check_run_state(const std::filesystem::path& path, std::span<const std::uint8_t> bytes,
+                     const nn::Architecture& arch);
 
-// Restores what save_run_state wrote into a freshly built trainer's parts (same architecture,
-// source). Error(kBadInput) naming `path` for a damaged, foreign or old-version
-// file; Error(kIo) when it cannot be read. On failure the parts may be partly restored: the
-// caller (the Trainer constructor) then throws away the whole trainer.
-void load_run_state(const std::filesystem::path& path, const nn::Architecture& arch, Learner& learner,
-                    ExperienceSource& source, RunBook& book);
+// Restores what run_state_bytes wrote (`bytes`, read from `path`) into a freshly built trainer's
+// parts (same architecture, source, rank count). Error(kBadInput) naming `path` for a damaged,
+// foreign or old-version file or one of another rank count. On failure the parts may be partly
+// restored: the caller (the Trainer constructor) then throws away the whole trainer.
+void load_run_state(const std::filesystem::path& path, std::span<const std::uint8_t> bytes,
+                    const nn::Architecture& arch, Learner& learner, ExperienceSource& source, RunBook& book, int ranks);
 
 // The parameters of a checkpoint whose network must be `arch` (its text and hash);
 // Error(kBadInput) naming `path` otherwise.

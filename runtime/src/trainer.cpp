@@ -13,19 +13,25 @@
 #include "xacktr/expert/state_reset.h"
 #include "xacktr/nn/losses.h"
 #include "xacktr/runtime/actor_pool_source.h"
+#include "xacktr/runtime/rank_source.h"
 
 namespace xacktr::runtime {
 namespace detail {
 
-InferencePolicy::InferencePolicy(const nn::Architecture& arch, int batch, int threads, Rng& action_rng)
-    : net_(arch), ws_(net_.layout(), batch, nn::WorkspaceMode::kInference), action_rng_(action_rng) {
+InferencePolicy::InferencePolicy(const nn::Architecture& arch, int batch, int threads, Rng& action_rng,
+                                 ActionDraws draws)
+    : net_(arch), ws_(net_.layout(), batch, nn::WorkspaceMode::kInference), action_rng_(action_rng), draws_(draws) {
   net_.set_threads(threads);
 }
 
 void InferencePolicy::act(std::span<const std::uint8_t> obs, std::span<float> values, std::span<std::int32_t> actions) {
   const auto from = std::chrono::steady_clock::now();
   net_.forward(ws_, obs, static_cast<int>(values.size()));
-  if (!actions.empty()) nn::sample_actions<float>(ws_.logits(), action_rng_, actions);
+  if (!actions.empty()) {
+    for (int i = 0; i < draws_.skip_before; ++i) (void)action_rng_.next_u64();
+    nn::sample_actions<float>(ws_.logits(), action_rng_, actions);  // one draw per action
+    for (int i = 0; i < draws_.skip_after; ++i) (void)action_rng_.next_u64();
+  }
   const auto v = ws_.values();
   std::copy(v.begin(), v.end(), values.begin());
   seconds_ += seconds_since(from);
@@ -47,25 +53,55 @@ std::unique_ptr<emu::Env> TrainerParts::make_env(int i) const {
   return emu::make_preprocessed(std::move(core), config.preprocess);
 }
 
-void TrainerParts::save_checkpoint() const { save_run_state(checkpoint_path(), arch, *learner, *source, book); }
+void TrainerParts::save_checkpoint() const {
+  const std::vector<std::uint8_t> bytes = run_state_bytes(arch, *learner, *source, book, ranks->size());
+  if (!writes_files()) return;
+  std::filesystem::create_directories(config.out_dir);
+  write_file_atomic(checkpoint_path(), bytes);
+}
 
 }  // namespace detail
 
 namespace {
 
-// The default experience source: config.num_envs envs in this process.
+// The default experience source: this rank's envs (all config.num_envs for one process) in this
+// process, rank r holding the run's envs [r n, (r + 1) n).
 std::unique_ptr<ExperienceSource> actor_pool_source(const detail::TrainerParts& m,
                                                     std::shared_ptr<const expert::ExpertStateResetter> resetter) {
+  const int first = m.ranks->rank() * m.local_envs;
   std::vector<std::unique_ptr<emu::Env>> envs;
-  envs.reserve(static_cast<std::size_t>(m.config.num_envs));
-  for (int i = 0; i < m.config.num_envs; ++i) envs.push_back(m.make_env(i));
+  envs.reserve(static_cast<std::size_t>(m.local_envs));
+  for (int i = 0; i < m.local_envs; ++i) envs.push_back(m.make_env(first + i));
   return std::make_unique<ActorPoolSource>(
       std::move(envs), ActorPoolSourceOptions{.actor_threads = m.config.actor_threads,
                                               .seed = m.config.seed,
                                               .frame_skip = m.config.preprocess.frame_skip,
+                                              .first_env_index = first,
+                                              .run_envs = m.config.num_envs,
                                               .clip_rewards = m.config.clip_rewards,
                                               .resetter = std::move(resetter),
                                               .reset_probability = m.config.expert_reset_probability});
+}
+
+// The checkpoint's bytes on every rank: rank 0 reads the file (the run folder is its alone) and
+// broadcasts them. A rank that cannot read it throws; in an MPI job the tool then aborts the job.
+std::vector<std::uint8_t> read_checkpoint(const detail::TrainerParts& m) {
+  std::vector<std::uint8_t> bytes;
+  if (m.writes_files()) bytes = read_file(m.checkpoint_path());
+  if (m.ranks->size() > 1) m.ranks->broadcast(bytes, 0);
+  return bytes;
+}
+
+// Data-parallel runs: this rank's share of the envs and of the expert minibatch (checked here, so
+// that an uneven split is refused before anything is built).
+int local_env_count(const TrainConfig& c, const Communicator& ranks) {
+  const int n = ranks.size();
+  if (c.num_envs % n != 0 || (c.expert_coef > 0.0F && c.expert_batch % n != 0)) {
+    throw_invalid_argument("num_envs (" + std::to_string(c.num_envs) + ") and expert_batch (" +
+                           std::to_string(c.expert_batch) + ") must be multiples of the rank count (" +
+                           std::to_string(n) + ")");
+  }
+  return c.num_envs / n;
 }
 
 }  // namespace
@@ -76,6 +112,11 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
   detail::TrainerParts& m = *impl_;
   m.config = config_;
   m.hooks = std::move(hooks);
+  m.ranks = m.hooks.ranks ? std::move(m.hooks.ranks) : make_single_process_communicator();
+  m.learner_ranks = m.ranks->split();
+  m.local_envs = local_env_count(config_, *m.ranks);
+  const int rank = m.ranks->rank();
+  const int ranks = m.ranks->size();
   const auto probe = m.make_env(0);
   const auto& frame = probe->spec().frame;
   if (frame.layout != emu::PixelLayout::kPlanar && frame.channels != 1) {
@@ -83,7 +124,11 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
   }
   m.arch = run_architecture(*probe, config_);
   // A damaged or foreign checkpoint is refused before the envs, the dataset and the learner exist.
-  if (resume) detail::check_run_state(checkpoint_path(), m.arch);
+  std::vector<std::uint8_t> checkpoint;
+  if (resume) {
+    checkpoint = read_checkpoint(m);
+    detail::check_run_state(checkpoint_path(), checkpoint, m.arch);
+  }
   m.book.action_rng = Rng(config_.seed ^ 0xAC7ULL);
   m.book.expert_rng = Rng(config_.seed ^ 0xE4BE27ULL);
 
@@ -102,21 +147,28 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
           std::make_shared<expert::ExpertStateResetter>(dataset, expert::StateResetOptions{}, config_.expert_path);
     }
   }
+  if (ranks > 1 && m.hooks.expert_source) {
+    m.hooks.expert_source = std::make_unique<RankSliceExpertSource>(std::move(m.hooks.expert_source), rank, ranks);
+  }
   m.source = m.hooks.make_experience_source ? m.hooks.make_experience_source(config_)
                                             : actor_pool_source(m, std::move(resetter));
-  if (!m.source || m.source->num_envs() != config_.num_envs || m.source->observation_bytes() != frame.bytes()) {
-    throw_invalid_argument("the experience source must have num_envs envs with this run's observations");
+  if (!m.source || m.source->num_envs() != m.local_envs || m.source->observation_bytes() != frame.bytes()) {
+    throw_invalid_argument("the experience source must have num_envs (per rank) envs with this run's observations");
   }
+  if (ranks > 1) m.source = std::make_unique<RankSource>(std::move(m.source), *m.ranks);
 
-  m.policy = std::make_unique<detail::InferencePolicy>(m.arch, config_.num_envs, config_.nn_threads, m.book.action_rng);
+  const detail::ActionDraws draws{.skip_before = rank * m.local_envs, .skip_after = (ranks - 1 - rank) * m.local_envs};
+  m.policy =
+      std::make_unique<detail::InferencePolicy>(m.arch, m.local_envs, config_.nn_threads, m.book.action_rng, draws);
   Rng init_rng(config_.seed);
   m.policy->network().init(init_rng);
-  m.learner = std::make_unique<Learner>(m.arch, config_, m.policy->network().params(), config_.seed ^ 0xF15E7ULL);
-  for (auto& r : m.rollouts) r.allocate(config_.rollout_steps, config_.num_envs, m.source->observation_bytes());
+  m.learner = std::make_unique<Learner>(m.arch, config_, m.policy->network().params(), config_.seed ^ 0xF15E7ULL,
+                                        m.learner_ranks.get());
+  for (auto& r : m.rollouts) r.allocate(config_.rollout_steps, m.local_envs, m.source->observation_bytes());
 
   if (resume) {
     const auto path = checkpoint_path();
-    detail::load_run_state(path, m.arch, *m.learner, *m.source, m.book);
+    detail::load_run_state(path, checkpoint, m.arch, *m.learner, *m.source, m.book, ranks);
     m.policy->network().set_params(m.learner->params());
     log_info("resumed " + path.string() + " at update " + std::to_string(m.book.update) + ", " +
              std::to_string(m.book.frames) + " frames");
@@ -132,14 +184,18 @@ std::span<const float> Trainer::params() const noexcept { return impl_->learner-
 void Trainer::save_checkpoint() const { impl_->save_checkpoint(); }
 
 TrainProgress Trainer::run() {
+  if (impl_->writes_files()) prepare_run_folder();
+  detail::TrainingRun run(*impl_, stop_requested_, resuming_ ? impl_->book.update : -1);
+  return run.run(breakdown_);
+}
+
+void Trainer::prepare_run_folder() const {
   std::filesystem::create_directories(config_.out_dir);
   if (const std::uintmax_t freed = remove_stale_temp_files(config_.out_dir); freed > 0) {
     log_info("removed " + std::to_string(freed) + " bytes of temp files left in " + config_.out_dir.string() +
              " by killed runs");
   }
   write_text_file_atomic(config_.out_dir / "config.json", train_config_json(config_));
-  detail::TrainingRun run(*impl_, stop_requested_, resuming_ ? impl_->book.update : -1);
-  return run.run(breakdown_);
 }
 
 }  // namespace xacktr::runtime

@@ -11,6 +11,7 @@
 
 #include "train_checkpoint.h"
 #include "xacktr/nn/network.h"
+#include "xacktr/runtime/communicator.h"
 #include "xacktr/runtime/experience_source.h"
 #include "xacktr/runtime/learner.h"
 #include "xacktr/runtime/parameter_channel.h"
@@ -18,11 +19,19 @@
 
 namespace xacktr::runtime::detail {
 
+// Where a rank's actions sit in the run's draws: the action Rng draws one number per env of the
+// run and step, in run env order; a rank skips the draws of the envs before and after its own,
+// so its actions (and the Rng's state) are those one process of the run's envs would have.
+struct ActionDraws {
+  int skip_before = 0;
+  int skip_after = 0;
+};
+
 // The acting policy: the inference thread's copy of the network at batch N, with the parameter
 // version it holds; actions sampled with the run's action Rng.
 class InferencePolicy final : public ActingPolicy {
  public:
-  InferencePolicy(const nn::Architecture& arch, int batch, int threads, Rng& action_rng);
+  InferencePolicy(const nn::Architecture& arch, int batch, int threads, Rng& action_rng, ActionDraws draws = {});
 
   void act(std::span<const std::uint8_t> obs, std::span<float> values, std::span<std::int32_t> actions) override;
   // Blocks until it holds version `at_least` or newer; returns early when the channel closes.
@@ -40,6 +49,7 @@ class InferencePolicy final : public ActingPolicy {
   nn::Network net_;
   nn::Workspace ws_;
   Rng& action_rng_;
+  ActionDraws draws_;
   std::vector<float> params_;
   std::uint64_t version_ = 0;
   double seconds_ = 0;
@@ -48,6 +58,11 @@ class InferencePolicy final : public ActingPolicy {
 struct TrainerParts {
   TrainConfig config;
   TrainerHooks hooks;
+  // This process's rank of the run (a single-process communicator without hooks.ranks), used on
+  // the inference thread, and the learner thread's own (split from it).
+  std::unique_ptr<Communicator> ranks;
+  std::unique_ptr<Communicator> learner_ranks;
+  int local_envs = 0;  // this rank's envs: config.num_envs / ranks
   nn::Architecture arch;
   // Counters, recent returns and the action and expert RNGs: what the checkpoint carries
   // besides the learner and the source.
@@ -62,7 +77,10 @@ struct TrainerParts {
 
   // Env i of the run under its preprocessing: the hooks' core env (tests) or the config's.
   [[nodiscard]] std::unique_ptr<emu::Env> make_env(int i) const;
+  // Collective: every rank builds the state, rank 0 alone writes it.
   void save_checkpoint() const;
+  // Rank 0 alone writes the run folder (logs, checkpoint, config.json, evaluations, progress).
+  [[nodiscard]] bool writes_files() const { return ranks->rank() == 0; }
   [[nodiscard]] std::filesystem::path checkpoint_path() const { return config.out_dir / "checkpoint.xckpt"; }
 };
 

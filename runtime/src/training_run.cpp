@@ -35,7 +35,7 @@ Cadence cadence_of(const TrainConfig& c) {
 ExpertFeed expert_feed(TrainerParts& m) {
   if (!m.hooks.expert_source || !(m.config.expert_coef > 0.0F)) return {};
   return {.source = m.hooks.expert_source.get(),
-          .batch = static_cast<std::size_t>(m.config.expert_batch),
+          .batch = static_cast<std::size_t>(m.config.expert_batch / m.ranks->size()),  // this rank's share
           .rng = &m.book.expert_rng,
           .scratch = &m.expert_batch};
 }
@@ -52,11 +52,12 @@ TrainingRun::TrainingRun(TrainerParts& parts, const std::atomic<bool>& stop, std
       max_policy_lag_(parts.config.mode == TrainMode::kPipelined ? 1 : 0),
       cadence_(cadence_of(parts.config)),
       content_hash_(parts.source->content_hash()),
-      tty_(parts.config.progress_bar && ::isatty(STDOUT_FILENO) != 0),
+      tty_(parts.config.progress_bar && parts.writes_files() && ::isatty(STDOUT_FILENO) != 0),
       actor_busy_at_start_(parts.source->busy_seconds()),
       stepping_at_start_(parts.source->stepping_seconds()),
       inference_at_start_(parts.policy->seconds()),
-      log_(parts.config.out_dir, parts.book.update),
+      writer_(parts.writes_files()),
+      log_(writer_ ? std::optional<TrainingLog>(std::in_place, parts.config.out_dir, parts.book.update) : std::nullopt),
       learner_(parts.rollouts, *parts.learner, *parts.channel, expert_feed(parts), start_),
       meter_{.last = start_, .actor_busy = actor_busy_at_start_},
       pushed_(parts.book.update),
@@ -76,7 +77,9 @@ TrainProgress TrainingRun::run(TimeBreakdown& breakdown) {
   if (tty_) std::printf("\n");
   checkpoint();
   const bool interrupted = pushed_ < cadence_.total_updates;
-  if (config_.eval_interval_updates > 0 && !interrupted && log_.last_eval_update() != m_.book.update) evaluate();
+  if (writer_ && config_.eval_interval_updates > 0 && !interrupted && log_->last_eval_update() != m_.book.update) {
+    evaluate();
+  }
   fill_breakdown(breakdown);
   const Summary sum = summarize({m_.book.recent_returns.begin(), m_.book.recent_returns.end()});
   return {.update = m_.book.update,
@@ -99,7 +102,8 @@ void TrainingRun::loop() {
     if (m_.hooks.on_episode) m_.hooks.on_episode(e);
   };
   auto wait_from = Clock::now();
-  while (pushed_ < cadence_.total_updates && !stop_.load(std::memory_order_relaxed)) {
+  // Every rank stops at the same update: a stop asked for on any of them is agreed on first.
+  while (pushed_ < cadence_.total_updates && !m_.ranks->any(stop_.load(std::memory_order_relaxed))) {
     const std::int64_t need = std::max<std::int64_t>(0, pushed_ - max_policy_lag_);
     acquire_parameters(need);
     int index = 0;
@@ -140,7 +144,7 @@ void TrainingRun::periodic_work() {
   }
   if (m_.book.update != pushed_) return;  // the learner failed: run() reports it
   if (checkpoint_due) checkpoint();
-  if (eval_due && m_.book.update != log_.last_eval_update()) evaluate();
+  if (eval_due && writer_ && m_.book.update != log_->last_eval_update()) evaluate();
 }
 
 // Consumes the learner's reports up to update `target` (blocking: the caller knows they are
@@ -178,9 +182,10 @@ void TrainingRun::log_update() {
                         .expert_loss = s.expert_loss,
                         .kl_scale = s.report.step_scale,
                         .learning_rate = s.report.learning_rate};
-  log_.write(row);
   if (m_.hooks.on_progress) m_.hooks.on_progress(row);
   if (m_.hooks.on_health) report_health();
+  if (!writer_) return;
+  log_->write(row);
   const double fraction =
       static_cast<double>(m_.book.update) / static_cast<double>(std::max<std::int64_t>(1, cadence_.total_updates));
   const double eta = row.frames_per_second > 0
@@ -236,7 +241,7 @@ void TrainingRun::evaluate() {
   const EvalResult e = evaluate_policy(
       m_.learner->network(), [&](int i) { return i == 0 && first ? std::move(first) : m_.make_env(0); },
       {.episodes = config_.eval_episodes, .seed = config_.seed ^ static_cast<std::uint64_t>(m_.book.update)});
-  log_.write(EvalRow{m_.book.update, m_.book.frames, config_.eval_episodes, e.mean_return, e.median_return});
+  log_->write(EvalRow{m_.book.update, m_.book.frames, config_.eval_episodes, e.mean_return, e.median_return});
   std::printf("%seval at update %lld: mean %.3f median %.3f over %d episodes\n", tty_ ? "\n" : "",
               static_cast<long long>(m_.book.update), e.mean_return, e.median_return, config_.eval_episodes);
 }
@@ -256,7 +261,8 @@ void TrainingRun::stop_on_failure(const std::exception_ptr& learner_failure) {
     std::rethrow_exception(learner_failure);
   }
   std::string kept = kept_checkpoint(checkpointed_);
-  if (between_rollouts_) {
+  // A checkpoint is collective: with other ranks it could wait forever for one that went on.
+  if (between_rollouts_ && m_.ranks->size() == 1) {
     try {
       drain(pushed_);
       checkpoint();

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdint>
 #include <exception>
+#include <optional>
 
 #include "learner_thread.h"
 #include "trainer_parts.h"
@@ -80,7 +81,8 @@ class TrainingRun {
   const std::vector<double> actor_busy_at_start_;
   const double stepping_at_start_;
   const double inference_at_start_;
-  TrainingLog log_;
+  const bool writer_;               // rank 0: logs, prints, evaluates (TrainerParts::writes_files)
+  std::optional<TrainingLog> log_;  // the writer's only
   LearnerThread learner_;
   HealthMeter meter_;
   std::int64_t pushed_ = 0;         // rollouts handed to the learner

@@ -39,6 +39,9 @@ namespace xacktr::runtime {
 struct ActorPoolOptions {
   int threads = 1;         // actor threads; 0 = step on the driving thread
   std::uint64_t seed = 0;  // run seed
+  // The run's index of this pool's env 0 (a data-parallel rank holds envs first..first+size-1):
+  // reset seeds and EpisodeRecord::env_index use run indices; reset_fn gets the pool's own.
+  int first_env_index = 0;
   // Optional: replaces env.reset(seed) at episode start (e.g. expert state resets). Called on the
   // actor thread that owns the env; must be safe to call concurrently for different envs.
   std::function<void(int env_index, emu::Env& env, std::uint64_t seed)> reset_fn;

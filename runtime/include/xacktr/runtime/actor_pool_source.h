@@ -19,9 +19,13 @@
 namespace xacktr::runtime {
 
 struct ActorPoolSourceOptions {
-  int actor_threads = 1;      // ActorPoolOptions::threads
-  std::uint64_t seed = 0;     // run seed: episode reset seeds and reset draws
-  int frame_skip = 1;         // raw frames per agent step, for EpisodeRecord::frames
+  int actor_threads = 1;   // ActorPoolOptions::threads
+  std::uint64_t seed = 0;  // run seed: episode reset seeds and reset draws
+  int frame_skip = 1;      // raw frames per agent step, for EpisodeRecord::frames
+  // Data-parallel runs: the run's index of env 0 (ActorPoolOptions::first_env_index) and the
+  // run's env count (frames per agent step = run_envs * frame_skip); 0: this source's own count.
+  int first_env_index = 0;
+  int run_envs = 0;
   bool clip_rewards = false;  // rollout rewards are sign(reward) (the envs' episode returns stay raw)
   std::shared_ptr<const expert::ExpertStateResetter> resetter;  // none: plain resets
   float reset_probability = 0;

@@ -30,6 +30,24 @@ class SamplerExpertSource final : public ExpertSource {
   std::shared_ptr<const expert::ExpertSampler> sampler_;
 };
 
+// A data-parallel rank's expert minibatches (communicator.h): the run's minibatch of k * ranks
+// samples is drawn alike on every rank (the expert Rng is the same everywhere) and rank r takes
+// samples [r k, (r + 1) k) of it: disjoint parts of one draw that together are the minibatch one
+// process would draw.
+class RankSliceExpertSource final : public ExpertSource {
+ public:
+  RankSliceExpertSource(std::unique_ptr<ExpertSource> inner, int rank, int ranks)
+      : inner_(std::move(inner)), rank_(rank), ranks_(ranks) {}
+  void next(std::size_t k, Rng& rng, expert::ExpertBatch& out) override;
+  [[nodiscard]] std::size_t steps() const noexcept override { return inner_->steps(); }
+
+ private:
+  std::unique_ptr<ExpertSource> inner_;
+  int rank_;
+  int ranks_;
+  expert::ExpertBatch whole_;
+};
+
 // Synthetic demonstrations for tests: observation i is filled with byte (i * 37) mod 256, the
 // expert action is the byte's intensity bin (byte * actions / 256), and the return is 1.
 class SyntheticExpertSource final : public ExpertSource {

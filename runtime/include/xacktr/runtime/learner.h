@@ -19,7 +19,12 @@
 //      accumulated into grads
 //   5. Optimizer::step, in place on the network's parameters (K-FAC: per layer, on the
 //      column-major matrices, no copies); the new parameters are the network's params().
-// Threading: one thread (the learner thread) owns a Learner.
+// Data-parallel runs (communicator.h): each rank's learner is a replica holding config.num_envs /
+// ranks envs and config.expert_batch / ranks expert samples; its losses are scaled by 1 / ranks,
+// the gradient (and the reported losses) summed over the ranks before step 5, and every
+// kParameterCheckInterval updates the ranks compare a hash of their parameters (a mismatch
+// throws Error(kInternal)).
+// Threading: one thread (the learner thread) owns a Learner and uses its communicator.
 #pragma once
 
 #include <cstdint>
@@ -32,6 +37,7 @@
 #include "xacktr/expert/sampler.h"
 #include "xacktr/kfac/config.h"
 #include "xacktr/nn/network.h"
+#include "xacktr/runtime/communicator.h"
 #include "xacktr/runtime/optimizer.h"
 #include "xacktr/runtime/rollout.h"
 #include "xacktr/runtime/train_config.h"
@@ -58,10 +64,14 @@ struct LearnerStats {
   LearnerPhaseSeconds seconds;
 };
 
+inline constexpr std::int64_t kParameterCheckInterval = 50;
+
 class Learner {
  public:
+  // `ranks`: the learner thread's communicator of a data-parallel run, null (or one rank) for
+  // one process; not owned, it outlives the learner.
   Learner(const nn::Architecture& arch, const TrainConfig& config, std::span<const float> initial_params,
-          std::uint64_t seed);
+          std::uint64_t seed, Communicator* ranks = nullptr);
   ~Learner();
 
   // One update. `expert` may be null (plain ACKTR) or hold the minibatch to merge.
@@ -79,7 +89,13 @@ class Learner {
   void set_params(std::span<const float> params) { network_.set_params(params); }
 
  private:
+  static constexpr std::size_t kReportedLosses = 4;  // summed after the gradient
+  void sum_across_ranks(LearnerStats& stats);
+  void check_ranks_agree(const LearnerStats& stats);
+
   TrainConfig config_;
+  Communicator* ranks_;  // null: one process
+  float share_;          // 1 / ranks
   nn::Network network_;
   std::unique_ptr<Optimizer> optimizer_;
   nn::Workspace rollout_ws_;
@@ -89,6 +105,9 @@ class Learner {
   std::vector<float> d_values_;
   std::vector<float> returns_;
 };
+
+// total / ranks' size (1 for null); Error(kInvalidArgument) when it does not divide evenly.
+[[nodiscard]] int rank_share(int total, const Communicator* ranks);
 
 // The K-FAC layer shapes of a network layout, in layer order.
 [[nodiscard]] std::vector<kfac::LayerShape> kfac_shapes(const nn::NetworkLayout& layout);

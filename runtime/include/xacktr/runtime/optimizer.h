@@ -20,6 +20,8 @@
 
 #include "xacktr/core/binary_io.h"
 #include "xacktr/nn/network.h"
+#include "xacktr/runtime/communicator.h"
+#include "xacktr/runtime/rollout.h"
 #include "xacktr/runtime/train_config.h"
 
 namespace xacktr::kfac {
@@ -56,10 +58,12 @@ class Optimizer {
  public:
   virtual ~Optimizer() = default;
   [[nodiscard]] virtual OptimizerKind kind() const noexcept = 0;
-  // After the rollout's training forward (`ws` holds its `batch` samples), before the loss
-  // gradients are computed into the network's workspace: whatever the optimizer learns from the
-  // live rollout itself. May run backward passes on `ws` (not into parameter gradients).
-  virtual RolloutObservation observe_rollout(nn::Network& network, nn::Workspace& ws, int batch) = 0;
+  // After the rollout's training forward (`ws` holds its rollout.samples() samples), before the
+  // loss gradients are computed into the network's workspace: whatever the optimizer learns from
+  // the live rollout itself. May run backward passes on `ws` (not into parameter gradients). In a
+  // data-parallel run `rollout` is this rank's slice, and what is learned must come out the same
+  // on every rank.
+  virtual RolloutObservation observe_rollout(nn::Network& network, nn::Workspace& ws, const Rollout& rollout) = 0;
   // One update of `network`'s parameters, in place, from `grads` (its flat parameter layout).
   virtual StepReport step(nn::Network& network, std::span<const float> grads) = 0;
   // Blocks until background work (K-FAC's refresh in flight) is done; results do not change.
@@ -73,8 +77,11 @@ class Optimizer {
 };
 
 // The optimizer config.optimizer names, for `layout`, its random draws seeded with `seed`.
+// `ranks`: the learner thread's communicator of a data-parallel run (each rank holding
+// config.num_envs / size envs; communicator.h), null for one process. Not owned; it outlives the
+// optimizer.
 [[nodiscard]] std::unique_ptr<Optimizer> make_optimizer(const TrainConfig& config, const nn::NetworkLayout& layout,
-                                                        std::uint64_t seed);
+                                                        std::uint64_t seed, Communicator* ranks = nullptr);
 
 // The K-FAC optimizer inside `optimizer`, or null when it is another kind (tests, benchmarks).
 [[nodiscard]] kfac::KfacOptimizer* kfac_of(Optimizer& optimizer) noexcept;

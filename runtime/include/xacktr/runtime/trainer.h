@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "xacktr/nn/architecture.h"
+#include "xacktr/runtime/communicator.h"
 #include "xacktr/runtime/experience_source.h"
 #include "xacktr/runtime/expert_source.h"
 #include "xacktr/runtime/run_model.h"
@@ -107,6 +108,12 @@ struct TrainerHooks {
   std::function<void(const HealthReport&)> on_health;
   // Called on the inference thread for every finished training episode.
   std::function<void(const EpisodeRecord&)> on_episode;
+  // A data-parallel run (communicator.h, docs/scale-out.md): this process's rank; null for one
+  // process. Every rank builds a Trainer with the same config and runs it; each holds
+  // config.num_envs / ranks envs (and expert_batch / ranks expert samples: both must divide
+  // evenly, else Error(kInvalidArgument)), rank 0 alone writes out_dir and evaluates, and every
+  // rank ends with the same parameters. make_experience_source then makes the rank's share.
+  std::unique_ptr<Communicator> ranks;
 };
 
 class Trainer {
@@ -135,9 +142,13 @@ class Trainer {
   [[nodiscard]] std::filesystem::path checkpoint_path() const { return config_.out_dir / "checkpoint.xckpt"; }
 
   // Writes the checkpoint now (between updates; run() calls it at intervals and at the end).
+  // Collective in a data-parallel run.
   void save_checkpoint() const;
 
  private:
+  // out_dir, its stale temp files removed and config.json written (rank 0 only).
+  void prepare_run_folder() const;
+
   TrainConfig config_;
   std::unique_ptr<detail::TrainerParts> impl_;
   bool resuming_ = false;  // constructed from a checkpoint (there is one on disk)

@@ -1,0 +1,1 @@
+xacktr_add_bench(communicator_bench communicator_bench.cpp DEPS xacktr::runtime)
