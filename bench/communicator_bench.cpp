@@ -2,6 +2,7 @@
 //   gradient  sum() of the paper's network's parameters (+4 loss scalars), every update
 //   stats     all_gather() of the K-FAC statistics samples' observations (40 of the run's 640
 //             samples, 4x84x84 bytes each, split evenly over the ranks), every update
+//   stats-new the same into a fresh buffer each call (what page faults cost on this machine)
 //   episodes  all_gather() of a few finished episodes (0.5 KB), every update
 //   stop      any() of the stop flag (1 float), every update
 //   sum-N     sum() of N floats, for the latency / bandwidth curve of the model
@@ -56,10 +57,13 @@ void run(Communicator& c, int repeats) {
   std::vector<float> grads(params, 1.0F);
   report(c, "gradient", median_us(c, repeats, [&] { c.sum(grads); }), share * static_cast<double>(params) * 4);
   const std::vector<std::uint8_t> obs(kStatsSamples / n * kObservationBytes, 7);
-  report(c, "stats", median_us(c, repeats, [&] { (void)c.all_gather(obs); }),
+  xacktr::runtime::Gathered gathered;  // reused, as the K-FAC statistics path does
+  report(c, "stats", median_us(c, repeats, [&] { c.all_gather(obs, gathered); }),
+         static_cast<double>(obs.size()) * (n - 1));
+  report(c, "stats-new", median_us(c, repeats, [&] { (void)c.all_gather(obs); }),
          static_cast<double>(obs.size()) * (n - 1));
   const std::vector<std::uint8_t> episodes(512, 1);
-  report(c, "episodes", median_us(c, repeats, [&] { (void)c.all_gather(episodes); }), 512.0 * (n - 1));
+  report(c, "episodes", median_us(c, repeats, [&] { c.all_gather(episodes, gathered); }), 512.0 * (n - 1));
   report(c, "stop", median_us(c, repeats, [&] { (void)c.any(false); }), share * 4);
   for (std::size_t floats = 16; floats <= (std::size_t{1} << 23); floats *= 8) {
     std::vector<float> v(floats, 1.0F);

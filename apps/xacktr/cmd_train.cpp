@@ -115,9 +115,9 @@ void run_train(const TrainArgs& a) {
   }
 }
 
-void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> world) {
-  const int rank = world ? world->rank() : 0;
-  const int ranks = world ? world->size() : 1;
+// The run's configuration: the base (config_file, the run's own config.json or the defaults),
+// then the flags.
+runtime::TrainConfig configured(const TrainArgs& a) {
   runtime::TrainConfig config = base_config(a);
   if (!a.env.empty()) config.env = a.env;
   if (!a.expert.empty()) config.expert_path = a.expert;
@@ -134,6 +134,25 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
   if (a.clip_rewards) config.clip_rewards = true;
   if (a.eval_interval >= 0) config.eval_interval_updates = a.eval_interval;
   config.validate();
+  return config;
+}
+
+// Every rank trains rank 0's configuration (only rank 0's host needs the config files and the
+// run folder): rank 0 builds it and broadcasts it as config.json text.
+runtime::TrainConfig rank0_config(const TrainArgs& a, runtime::Communicator& world) {
+  std::string text = world.rank() == 0 ? runtime::train_config_json(configured(a)) : std::string();
+  std::vector<std::uint8_t> bytes(text.begin(), text.end());
+  world.broadcast(bytes, 0);
+  text.assign(bytes.begin(), bytes.end());
+  runtime::TrainConfig config = runtime::parse_train_config(text, "rank 0's configuration");
+  config.validate();
+  return config;
+}
+
+void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> world) {
+  const int rank = world ? world->rank() : 0;
+  const int ranks = world ? world->size() : 1;
+  runtime::TrainConfig config = world ? rank0_config(a, *world) : configured(a);
   if (rank != 0) return train_quietly(std::move(config), std::move(world), a.resume);
 
   std::printf("xacktr train: %s, %d envs x %d steps, %s frames, expert %s (%s), optimizer %s, out %s\n",

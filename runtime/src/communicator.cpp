@@ -20,10 +20,12 @@ bool Communicator::any(bool mine) {
 }
 
 bool Communicator::all_equal(std::span<const std::uint8_t> mine) {
-  const auto all = all_gather(mine);
-  return std::all_of(all.begin(), all.end(), [&](const std::vector<std::uint8_t>& other) {
-    return other.size() == mine.size() && std::equal(other.begin(), other.end(), mine.begin());
-  });
+  const Gathered all = all_gather(mine);
+  for (int r = 0; r < all.ranks(); ++r) {
+    const auto other = all.part(r);
+    if (other.size() != mine.size() || !std::equal(other.begin(), other.end(), mine.begin())) return false;
+  }
+  return true;
 }
 
 bool launched_by_mpirun() noexcept {
@@ -37,8 +39,9 @@ class SingleProcessCommunicator final : public Communicator {
   [[nodiscard]] int rank() const noexcept override { return 0; }
   [[nodiscard]] int size() const noexcept override { return 1; }
   void sum(std::span<float> /*data*/) override {}
-  std::vector<std::vector<std::uint8_t>> all_gather(std::span<const std::uint8_t> mine) override {
-    return {std::vector<std::uint8_t>(mine.begin(), mine.end())};
+  void all_gather(std::span<const std::uint8_t> mine, Gathered& out) override {
+    out.bytes.assign(mine.begin(), mine.end());
+    out.offsets = {0, mine.size()};
   }
   void broadcast(std::vector<std::uint8_t>& /*data*/, int root) override {
     if (root != 0) throw_invalid_argument("broadcast: root rank " + std::to_string(root) + " of 1");
@@ -107,8 +110,14 @@ class ThreadGroupCommunicator final : public Communicator {
     }
     detail::sum_in_rank_order(parts, data);
   }
-  std::vector<std::vector<std::uint8_t>> all_gather(std::span<const std::uint8_t> mine) override {
-    return group_->exchange(rank_, mine);
+  void all_gather(std::span<const std::uint8_t> mine, Gathered& out) override {
+    const auto all = group_->exchange(rank_, mine);
+    out.bytes.clear();
+    out.offsets.assign(1, 0);
+    for (const auto& part : all) {
+      out.bytes.insert(out.bytes.end(), part.begin(), part.end());
+      out.offsets.push_back(out.bytes.size());
+    }
   }
   void broadcast(std::vector<std::uint8_t>& data, int root) override {
     if (root < 0 || root >= size()) throw_invalid_argument("broadcast: no rank " + std::to_string(root));

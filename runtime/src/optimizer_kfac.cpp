@@ -135,7 +135,8 @@ class KfacLearnerOptimizer final : public Optimizer {
     if (!stats_ws_ || picked > stats_ws_->max_batch()) throw_invalid_argument("kfac: rollout larger than configured");
     kfac::choose_statistics_samples(batch, picked, fisher_rng_, stats_pick_);
     const std::size_t bytes = rollout.obs_bytes;
-    std::vector<std::uint8_t> mine;
+    std::vector<std::uint8_t>& mine = picked_mine_;
+    mine.clear();
     for (const std::uint32_t g : stats_pick_) {
       const int t = static_cast<int>(g) / run_envs;
       const int e = static_cast<int>(g) % run_envs;
@@ -144,15 +145,15 @@ class KfacLearnerOptimizer final : public Optimizer {
       mine.insert(mine.end(), rollout.obs.begin() + static_cast<std::ptrdiff_t>(local * bytes),
                   rollout.obs.begin() + static_cast<std::ptrdiff_t>((local + 1) * bytes));
     }
-    const auto all = ranks_->all_gather(mine);
-    std::vector<std::size_t> cursor(all.size(), 0);
+    ranks_->all_gather(mine, gathered_);
+    std::vector<std::size_t> cursor(static_cast<std::size_t>(ranks), 0);
     picked_obs_.resize(static_cast<std::size_t>(picked) * bytes);
     auto out = picked_obs_.begin();
     for (const std::uint32_t g : stats_pick_) {
       const auto owner = static_cast<std::size_t>((static_cast<int>(g) % run_envs) / rollout.envs);
-      if (cursor[owner] + bytes > all[owner].size())
-        throw Error(ErrorKind::kInternal, "kfac: a rank sent too few samples");
-      out = std::copy_n(all[owner].begin() + static_cast<std::ptrdiff_t>(cursor[owner]), bytes, out);
+      const auto part = gathered_.part(static_cast<int>(owner));
+      if (cursor[owner] + bytes > part.size()) throw Error(ErrorKind::kInternal, "kfac: a rank sent too few samples");
+      out = std::copy_n(part.begin() + static_cast<std::ptrdiff_t>(cursor[owner]), bytes, out);
       cursor[owner] += bytes;
     }
     network.forward(*stats_ws_, picked_obs_, picked);
@@ -173,7 +174,9 @@ class KfacLearnerOptimizer final : public Optimizer {
   kfac::KfacConfig config_;
   kfac::KfacOptimizer kfac_;
   Rng fisher_rng_;
-  Communicator* ranks_;  // data-parallel runs only (learner thread)
+  Communicator* ranks_;                    // data-parallel runs only (learner thread)
+  std::vector<std::uint8_t> picked_mine_;  // this rank's picked observations
+  Gathered gathered_;                      // every rank's
   std::vector<std::uint8_t> picked_obs_;
   // Statistics subset (when fewer than the rollout's samples): its workspace (gathered from the
   // rollout's) and sample indices; the sampled-Fisher output gradients.

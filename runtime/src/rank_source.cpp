@@ -1,5 +1,6 @@
 #include "xacktr/runtime/rank_source.h"
 
+#include <algorithm>
 #include <limits>
 #include <string>
 
@@ -31,7 +32,7 @@ EpisodeRecord get_episode(ByteReader& r) {
   return e;
 }
 
-std::string rank_name(std::size_t r) { return "rank " + std::to_string(r); }
+std::string rank_name(int r) { return "rank " + std::to_string(r); }
 
 }  // namespace
 
@@ -41,9 +42,9 @@ RankSource::RankSource(std::unique_ptr<ExperienceSource> inner, Communicator& ra
   ByteWriter w(mine);
   w.put(inner_->content_hash());
   w.put(static_cast<std::uint64_t>(inner_->observation_bytes()));
-  const auto all = ranks_.all_gather(mine);
-  for (std::size_t r = 1; r < all.size(); ++r) {
-    if (all[r] == all[0]) continue;
+  const Gathered all = ranks_.all_gather(mine);
+  for (int r = 1; r < all.ranks(); ++r) {
+    if (std::ranges::equal(all.part(r), all.part(0))) continue;
     throw_invalid_argument(rank_name(r) +
                            "'s envs run other content or observations than rank 0's: every host "
                            "needs the same level or cartridge files and the same preprocessing");
@@ -56,9 +57,9 @@ void RankSource::collect(Rollout& r, ActingPolicy& policy, std::int64_t frames_b
   std::vector<std::uint8_t> mine;
   ByteWriter w(mine);
   for (const EpisodeRecord& e : finished_) put_episode(w, e);
-  const auto all = ranks_.all_gather(mine);
-  for (std::size_t rank = 0; rank < all.size(); ++rank) {
-    ByteReader in(all[rank], rank_name(rank) + "'s episodes");
+  const Gathered all = ranks_.all_gather(mine);
+  for (int rank = 0; rank < all.ranks(); ++rank) {
+    ByteReader in(all.part(rank), rank_name(rank) + "'s episodes");
     while (in.remaining() > 0) {
       const EpisodeRecord e = get_episode(in);
       if (episodes) episodes(e);
@@ -70,10 +71,10 @@ void RankSource::save_state(ByteWriter& w) const {
   std::vector<std::uint8_t> mine;
   ByteWriter own(mine);
   inner_->save_state(own);
-  const auto all = ranks_.all_gather(mine);
-  for (const auto& blob : all) {
-    w.put(static_cast<std::uint32_t>(blob.size()));
-    w.put_bytes(blob);
+  const Gathered all = ranks_.all_gather(mine);
+  for (int rank = 0; rank < all.ranks(); ++rank) {
+    w.put(static_cast<std::uint32_t>(all.part(rank).size()));
+    w.put_bytes(all.part(rank));
   }
 }
 
@@ -82,10 +83,10 @@ void RankSource::load_state(ByteReader& r) {
   std::span<const std::uint8_t> own;
   for (std::uint32_t k = 0; k < count; ++k) {
     const auto size = r.get<std::uint32_t>();
-    const auto blob = r.get_bytes(size, rank_name(k) + "'s envs");
+    const auto blob = r.get_bytes(size, rank_name(static_cast<int>(k)) + "'s envs");
     if (k == static_cast<std::uint32_t>(ranks_.rank())) own = blob;
   }
-  ByteReader in(own, r.source() + " (" + rank_name(static_cast<std::size_t>(ranks_.rank())) + "'s envs)");
+  ByteReader in(own, r.source() + " (" + rank_name(ranks_.rank()) + "'s envs)");
   inner_->load_state(in);
   in.expect_end();
 }

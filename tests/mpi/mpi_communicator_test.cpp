@@ -2,6 +2,7 @@
 // runs these tests in the same order; each collective is matched on the other rank.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <thread>
 
@@ -33,10 +34,10 @@ TEST(MpiCommunicator, SumsEveryElementOnEveryRank) {
 TEST(MpiCommunicator, GathersAndBroadcasts) {
   const std::vector<std::uint8_t> mine(static_cast<std::size_t>(3 + world().rank()),
                                        static_cast<std::uint8_t>(world().rank() + 1));
-  const auto all = world().all_gather(mine);
-  ASSERT_EQ(all.size(), 2U);
-  EXPECT_EQ(all[0], std::vector<std::uint8_t>(3, 1));
-  EXPECT_EQ(all[1], std::vector<std::uint8_t>(4, 2));
+  const Gathered all = world().all_gather(mine);
+  ASSERT_EQ(all.ranks(), 2);
+  EXPECT_TRUE(std::ranges::equal(all.part(0), std::vector<std::uint8_t>(3, 1)));
+  EXPECT_TRUE(std::ranges::equal(all.part(1), std::vector<std::uint8_t>(4, 2)));
   std::vector<std::uint8_t> data;
   if (world().rank() == 1) data = {4, 5, 6};
   world().broadcast(data, 1);

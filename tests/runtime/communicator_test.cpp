@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <thread>
@@ -29,7 +30,9 @@ TEST(Communicator, SingleProcessCollectivesReturnTheirInput) {
   one->sum(v);
   EXPECT_EQ(v, (std::vector<float>{1.5F, -2.0F}));
   const std::vector<std::uint8_t> bytes{1, 2, 3};
-  EXPECT_EQ(one->all_gather(bytes), std::vector<std::vector<std::uint8_t>>{bytes});
+  const Gathered all = one->all_gather(bytes);
+  ASSERT_EQ(all.ranks(), 1);
+  EXPECT_TRUE(std::ranges::equal(all.part(0), bytes));
   EXPECT_TRUE(one->any(true));
   EXPECT_FALSE(one->any(false));
   EXPECT_THROW(one->broadcast(const_cast<std::vector<std::uint8_t>&>(bytes), 1), Error);
@@ -53,11 +56,14 @@ TEST(Communicator, ThreadGroupSumsInRankOrderWithTheSameBitsOnEveryRank) {
 TEST(Communicator, ThreadGroupGathersBroadcastsAndAgrees) {
   on_ranks(3, [](Communicator& c) {
     const std::vector<std::uint8_t> mine(static_cast<std::size_t>(c.rank()), static_cast<std::uint8_t>(c.rank() + 7));
-    const auto all = c.all_gather(mine);
-    ASSERT_EQ(all.size(), 3U);
-    for (int r = 0; r < 3; ++r) {
-      EXPECT_EQ(all[static_cast<std::size_t>(r)],
-                std::vector<std::uint8_t>(static_cast<std::size_t>(r), static_cast<std::uint8_t>(r + 7)));
+    Gathered all;
+    for (int round = 0; round < 2; ++round) {  // the second into the first's storage
+      c.all_gather(mine, all);
+      ASSERT_EQ(all.ranks(), 3);
+      for (int r = 0; r < 3; ++r) {
+        EXPECT_TRUE(std::ranges::equal(
+            all.part(r), std::vector<std::uint8_t>(static_cast<std::size_t>(r), static_cast<std::uint8_t>(r + 7))));
+      }
     }
     std::vector<std::uint8_t> data;
     if (c.rank() == 2) data = {9, 8, 7, 6};

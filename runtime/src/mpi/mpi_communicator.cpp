@@ -117,22 +117,20 @@ class MpiCommunicator final : public Communicator {
         "all-gather (sum)");
   }
 
-  std::vector<std::vector<std::uint8_t>> all_gather(std::span<const std::uint8_t> mine) override {
+  void all_gather(std::span<const std::uint8_t> mine, Gathered& out) override {
     if (mine.size() > static_cast<std::size_t>(INT32_MAX)) throw_invalid_argument("all_gather: message over 2 GiB");
     const int length = static_cast<int>(mine.size());
     std::vector<int> counts(static_cast<std::size_t>(size_));
     check(MPI_Allgather(&length, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_), "all-gather (sizes)");
     const std::vector<int> offsets = offsets_of(counts);
-    std::vector<std::uint8_t> joined(static_cast<std::size_t>(offsets.back()) +
-                                     static_cast<std::size_t>(counts.back()));
-    check(MPI_Allgatherv(mine.data(), length, MPI_BYTE, joined.data(), counts.data(), offsets.data(), MPI_BYTE, comm_),
-          "all-gather");
-    std::vector<std::vector<std::uint8_t>> all;
-    for (std::size_t r = 0; r < counts.size(); ++r) {
-      const auto* begin = joined.data() + offsets[r];
-      all.emplace_back(begin, begin + counts[r]);
-    }
-    return all;
+    const std::size_t total = static_cast<std::size_t>(offsets.back()) + static_cast<std::size_t>(counts.back());
+    if (total > static_cast<std::size_t>(INT32_MAX)) throw_invalid_argument("all_gather: over 2 GiB in all");
+    out.bytes.resize(total);
+    check(
+        MPI_Allgatherv(mine.data(), length, MPI_BYTE, out.bytes.data(), counts.data(), offsets.data(), MPI_BYTE, comm_),
+        "all-gather");
+    out.offsets.assign(offsets.begin(), offsets.end());
+    out.offsets.push_back(total);
   }
 
   void broadcast(std::vector<std::uint8_t>& data, int root) override {
@@ -156,6 +154,7 @@ class MpiCommunicator final : public Communicator {
   int size_ = 1;
   std::vector<float> received_;
   std::vector<float> segment_;
+  std::vector<std::uint8_t> joined_;
 };
 
 }  // namespace

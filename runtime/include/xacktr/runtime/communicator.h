@@ -20,6 +20,17 @@
 
 namespace xacktr::runtime {
 
+// Every rank's bytes of an all-gather, concatenated in rank order.
+struct Gathered {
+  std::vector<std::uint8_t> bytes;
+  std::vector<std::size_t> offsets;  // ranks + 1 entries: rank r's part is [offsets[r], offsets[r + 1])
+  [[nodiscard]] int ranks() const noexcept { return offsets.empty() ? 0 : static_cast<int>(offsets.size()) - 1; }
+  [[nodiscard]] std::span<const std::uint8_t> part(int r) const {
+    const auto u = static_cast<std::size_t>(r);
+    return std::span(bytes).subspan(offsets[u], offsets[u + 1] - offsets[u]);
+  }
+};
+
 class Communicator {
  public:
   virtual ~Communicator() = default;
@@ -28,8 +39,14 @@ class Communicator {
 
   // data <- sum over ranks of every rank's data (same length everywhere), added in rank order.
   virtual void sum(std::span<float> data) = 0;
-  // Every rank's bytes (lengths may differ), in rank order.
-  [[nodiscard]] virtual std::vector<std::vector<std::uint8_t>> all_gather(std::span<const std::uint8_t> mine) = 0;
+  // Every rank's bytes (lengths may differ), in rank order, into `out` (its storage reused: a
+  // caller on a hot path keeps one Gathered, page faults of fresh buffers cost more than the copy).
+  virtual void all_gather(std::span<const std::uint8_t> mine, Gathered& out) = 0;
+  [[nodiscard]] Gathered all_gather(std::span<const std::uint8_t> mine) {
+    Gathered out;
+    all_gather(mine, out);
+    return out;
+  }
   // data <- root's data on every rank (its length included).
   virtual void broadcast(std::vector<std::uint8_t>& data, int root) = 0;
   // A communicator over the same ranks whose messages never mix with this one's (for a second
