@@ -210,6 +210,7 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
       sample.parameter_version = h.parameter_version;
       sample.max_parameter_lag = h.max_parameter_lag;
       sample.mean_parameter_lag = h.mean_parameter_lag;
+      sample.ranks = h.ranks;
       (void)ex->publish(std::move(sample));
     };
     hooks.on_episode = [ex](const runtime::EpisodeRecord& e) {

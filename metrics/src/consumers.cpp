@@ -77,7 +77,8 @@ constexpr const char* kColumns[] = {"topic",
                                     "max_parameter_lag",
                                     "mean_parameter_lag",
                                     "metrics_published",
-                                    "metrics_dropped"};
+                                    "metrics_dropped",
+                                    "ranks"};
 constexpr std::size_t kColumnCount = std::size(kColumns);
 
 std::size_t column(std::string_view name) {
@@ -173,6 +174,7 @@ std::string csv_row(const ReceivedSample& sample) {
           set("mean_parameter_lag", number(d.mean_parameter_lag));
           set("metrics_published", number(d.metrics_published));
           set("metrics_dropped", number(d.metrics_dropped));
+          set("ranks", number(d.ranks));
         }
       },
       sample.data);
@@ -238,10 +240,13 @@ std::string WatchState::render(bool ansi) const {
       std::snprintf(busy, sizeof busy, " %.0f%%", 100.0 * static_cast<double>(t.busy_fraction));
       threads += " " + t.name + busy;
     }
-    line("%-24.24s update %llu params v%llu lag max %u mean %.2f | rings:%s | busy:%s | exported %llu dropped %llu",
-         id.c_str(), static_cast<unsigned long long>(h.update), static_cast<unsigned long long>(h.parameter_version),
-         h.max_parameter_lag, h.mean_parameter_lag, rings.c_str(), threads.c_str(),
-         static_cast<unsigned long long>(h.metrics_published), static_cast<unsigned long long>(h.metrics_dropped));
+    line(
+        "%-24.24s update %llu ranks %u params v%llu lag max %u mean %.2f | rings:%s | busy:%s | exported %llu "
+        "dropped %llu",
+        id.c_str(), static_cast<unsigned long long>(h.update), h.ranks,
+        static_cast<unsigned long long>(h.parameter_version), h.max_parameter_lag, h.mean_parameter_lag, rings.c_str(),
+        threads.c_str(), static_cast<unsigned long long>(h.metrics_published),
+        static_cast<unsigned long long>(h.metrics_dropped));
   }
   line("%srecent episode ends%s", bold, plain);
   line("%-24s %6s %12s %10s %8s %6s", "run", "env", "frames", "return", "length", "cells");

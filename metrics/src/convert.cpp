@@ -42,6 +42,7 @@ void copy_health_scalars(Dst& dst, const Src& src) noexcept {
   dst.mean_parameter_lag = src.mean_parameter_lag;
   dst.metrics_published = src.metrics_published;
   dst.metrics_dropped = src.metrics_dropped;
+  dst.ranks = src.ranks;
 }
 
 }  // namespace

@@ -221,6 +221,7 @@ void TrainingRun::report_health() {
     h.threads.push_back({"actor-" + std::to_string(t), busy_share(actor_busy[u] - meter_.actor_busy[u], interval)});
   }
   h.parameter_version = m_.channel->version();
+  h.ranks = static_cast<std::uint32_t>(m_.ranks->size());
   h.max_parameter_lag = meter_.max_lag;
   h.mean_parameter_lag =
       meter_.lag_count > 0 ? static_cast<double>(meter_.lag_sum) / static_cast<double>(meter_.lag_count) : 0.0;

@@ -26,7 +26,7 @@ TEST_F(ConsumersTest, CsvHeaderAndRowsHaveTheDocumentedColumns) {
             "topic,run_id,source_timestamp_ns,update,frames,frames_per_second,episodes,mean_return,median_return,"
             "policy_loss,value_loss,entropy,expert_loss,kl_clip_scale,learning_rate,elapsed_seconds,env_id,"
             "episode_return,length_steps,cells_visited,rings,threads,parameter_version,max_parameter_lag,"
-            "mean_parameter_lag,metrics_published,metrics_dropped");
+            "mean_parameter_lag,metrics_published,metrics_dropped,ranks");
   ProgressSample p;
   p.update = 7;
   p.frames = 56000;
@@ -44,9 +44,9 @@ TEST_F(ConsumersTest, CsvHeaderAndRowsHaveTheDocumentedColumns) {
   EXPECT_EQ(
       csv_row({"run-a", 1700000000123456789, p}),
       "TrainingProgress,run-a,1700000000123456789,7,56000,1234.5,12,-20.25,-21,0.1,0.5,1.75,0.03125,1,0.00025,42.5,"
-      ",,,,,,,,,,");
+      ",,,,,,,,,,,");
   EXPECT_EQ(csv_row({"run-a", 5, EpisodeEndSample{3, 900, 2.5, 210, 17}}),
-            "EpisodeEnd,run-a,5,,900,,,,,,,,,,,,3,2.5,210,17,,,,,,,");
+            "EpisodeEnd,run-a,5,,900,,,,,,,,,,,,3,2.5,210,17,,,,,,,,");
   HealthSample h;
   h.update = 9;
   h.rings = {{"rollouts", 3, 64}, {"frames", 0, 8}};
@@ -56,8 +56,10 @@ TEST_F(ConsumersTest, CsvHeaderAndRowsHaveTheDocumentedColumns) {
   h.mean_parameter_lag = 0.75;
   h.metrics_published = 100;
   h.metrics_dropped = 4;
-  EXPECT_EQ(csv_row({"run-b", 6, h}),
-            "RuntimeHealth,run-b,6,9,,,,,,,,,,,,,,,,,rollouts=3/64;frames=0/8,learner=0.5;actor-0=0.25,9,2,0.75,100,4");
+  h.ranks = 2;
+  EXPECT_EQ(
+      csv_row({"run-b", 6, h}),
+      "RuntimeHealth,run-b,6,9,,,,,,,,,,,,,,,,,rollouts=3/64;frames=0/8,learner=0.5;actor-0=0.25,9,2,0.75,100,4,2");
 }
 
 TEST_F(ConsumersTest, CsvQuotesFieldsWithSeparatorsAndQuotes) {
@@ -66,7 +68,7 @@ TEST_F(ConsumersTest, CsvQuotesFieldsWithSeparatorsAndQuotes) {
   h.threads = {{"say \"hi\"", 1.0F}};
   const std::string row = csv_row({"run,with\"quote", 1, h});
   const auto fields = testing::parse_csv_line(row);
-  ASSERT_EQ(fields.size(), 27U);
+  ASSERT_EQ(fields.size(), 28U);
   EXPECT_EQ(fields[1], "run,with\"quote");
   EXPECT_EQ(fields[20], "a,b=1/2");
   EXPECT_EQ(fields[21], "say \"hi\"=1");
@@ -89,7 +91,7 @@ TEST_F(ConsumersTest, WatchStateShowsLatestPerRunAndRecentEpisodes) {
   EXPECT_NE(plain.find(std::to_string(p.frames)), std::string::npos) << plain;  // latest sample
   EXPECT_NE(plain.find("rollouts 10/64"), std::string::npos) << plain;          // health of run-y
   EXPECT_NE(plain.find("actor-1 33%"), std::string::npos) << plain;
-  EXPECT_NE(plain.find("update 2 params v102 lag max 3 mean 1.14"), std::string::npos) << plain;
+  EXPECT_NE(plain.find("update 2 ranks 1 params v102 lag max 3 mean 1.14"), std::string::npos) << plain;
   // Only the 2 most recent episode ends (env ids 13 and 10), newest first.
   const auto e13 = plain.find("    13 ");
   const auto e10 = plain.find("    10 ");

@@ -71,6 +71,7 @@ struct HealthSample {
   double mean_parameter_lag = 0.0;
   std::uint64_t metrics_published = 0;
   std::uint64_t metrics_dropped = 0;
+  std::uint32_t ranks = 1;  // processes of a data-parallel run (rank 0 publishes)
   friend bool operator==(const HealthSample&, const HealthSample&) = default;
 };
 

@@ -90,6 +90,7 @@ struct HealthReport {
   // mode, at most 1 in pipelined mode.
   std::uint32_t max_parameter_lag = 0;
   double mean_parameter_lag = 0;
+  std::uint32_t ranks = 1;  // processes of a data-parallel run; the threads above are this rank's
 };
 
 struct TrainerHooks {
