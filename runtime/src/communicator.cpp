@@ -146,6 +146,7 @@ std::vector<std::unique_ptr<Communicator>> make_thread_group(int n) {
   if (n < 1) throw_invalid_argument("a thread group needs at least one rank");
   auto group = std::make_shared<ThreadGroup>(n);
   std::vector<std::unique_ptr<Communicator>> ranks;
+  ranks.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) ranks.push_back(std::make_unique<ThreadGroupCommunicator>(group, i));
   return ranks;
 }

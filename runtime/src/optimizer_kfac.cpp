@@ -141,7 +141,8 @@ class KfacLearnerOptimizer final : public Optimizer {
       const int t = static_cast<int>(g) / run_envs;
       const int e = static_cast<int>(g) % run_envs;
       if (e / rollout.envs != ranks_->rank()) continue;
-      const auto local = static_cast<std::size_t>(t * rollout.envs + e % rollout.envs);
+      const auto local = (static_cast<std::size_t>(t) * static_cast<std::size_t>(rollout.envs)) +
+                         static_cast<std::size_t>(e % rollout.envs);
       mine.insert(mine.end(), rollout.obs.begin() + static_cast<std::ptrdiff_t>(local * bytes),
                   rollout.obs.begin() + static_cast<std::ptrdiff_t>((local + 1) * bytes));
     }

@@ -11,8 +11,11 @@
 namespace xacktr::runtime {
 namespace {
 
+// The shape: 32 envs, 16 per rank (out_dir names this process: rank 0's is the run's).
 TrainConfig ranks_config(const std::string& name, int updates) {
-  TrainConfig c = small_config(name, updates);  // out_dir names this process: rank 0's is the run's
+  TrainConfig c = small_config(name, 1);
+  c.num_envs = 32;
+  c.total_frames = static_cast<std::int64_t>(updates) * c.frames_per_update();
   c.kfac.cold_iterations = 1;
   return c;
 }
@@ -30,8 +33,8 @@ std::vector<float> train_rank(const TrainConfig& c, bool resume = false) {
   return params;
 }
 
-TEST(MpiTrainer, TwoRanksReachTheUpdatesOfOneProcessWithAllTheEnvs) {
-  const std::vector<float> one = train(ranks_config("mpi_one", 3), true);  // each rank alone, all 4 envs
+TEST(MpiTrainer, TwoRanksOf16EnvsReachTheUpdatesOfOneProcessOf32) {
+  const std::vector<float> one = train(ranks_config("mpi_one", 3), true);  // each rank alone, all 32 envs
   const std::vector<float> two = train_rank(ranks_config("mpi_two", 3));
   ASSERT_EQ(one.size(), two.size());
   double worst = 0;

@@ -106,6 +106,7 @@ class MpiCommunicator final : public Communicator {
                         mine_offsets.data(), MPI_FLOAT, comm_),
           "all-to-all (sum)");
     std::vector<std::span<const float>> parts;
+    parts.reserve(static_cast<std::size_t>(size_));
     for (int r = 0; r < size_; ++r) {
       parts.emplace_back(received_.data() + static_cast<std::size_t>(mine) * static_cast<std::size_t>(r),
                          static_cast<std::size_t>(mine));
