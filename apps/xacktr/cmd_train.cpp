@@ -40,6 +40,7 @@ struct TrainArgs {
   bool expert_resets = false;
   bool clip_rewards = false;
   int eval_interval = -1;
+  std::vector<std::string> settings;  // --set KEY=VALUE, applied after the other flags
   std::string plot;
   int dds_domain = 0;
   double dds_wait_seconds = 0;
@@ -133,6 +134,7 @@ runtime::TrainConfig configured(const TrainArgs& a) {
   if (a.expert_resets) config.expert_state_resets = true;
   if (a.clip_rewards) config.clip_rewards = true;
   if (a.eval_interval >= 0) config.eval_interval_updates = a.eval_interval;
+  for (const std::string& s : a.settings) config = runtime::set_train_config_key(std::move(config), s);
   config.validate();
   return config;
 }
@@ -280,6 +282,9 @@ void add_train_command(CLI::App& app) {
       ->check(CLI::IsMember({"kfac", "rmsprop", "sgd"}));
   cmd->add_flag("--expert-state-resets", a->expert_resets, "Start episodes in states the expert visited (paper 5.1)");
   cmd->add_flag("--clip-rewards", a->clip_rewards, "Learn from sign(reward), as Baselines does on Atari (cartridges)");
+  cmd->add_option("--set", a->settings,
+                  "Any config key as KEY=VALUE, repeatable, after the other flags: --set kfac.kl_clip=0.01 "
+                  "(keys: docs/training.md)");
   cmd->add_option("--eval-interval", a->eval_interval, "Evaluate every N updates (0 = only at the end if set)")
       ->check(CLI::Range(0, 100000000));
   cmd->add_option("--plot", a->plot, "Write the training curve PNG here at the end");

@@ -33,6 +33,15 @@ expect_rc 0 "expert replay verifies" "$xacktr" expert replay "$work/e.xexp"
 expect_rc 0 "train" "$xacktr" train --env maze:my-way-home-very-sparse --expert "$work/e.xexp" --envs 2 \
   --frames 320 --out "$work/run" --no-dds --expert-advantage simple
 expect_rc 0 "eval" "$xacktr" eval "$work/run" --episodes 1
+expect_rc 0 "train --set" "$xacktr" train --env maze:my-way-home-very-sparse --expert "$work/e.xexp" --envs 2 \
+  --frames 160 --out "$work/run-set" --no-dds --set kfac.kl_clip=0.01 --set eval_episodes=3
+if grep -q '"kl_clip": 0.0099999997' "$work/run-set/config.json" && grep -q '"eval_episodes": 3' "$work/run-set/config.json"; then
+  echo "ok: --set reached config.json"; passes=$((passes + 1))
+else
+  echo "FAIL: --set did not reach config.json"; cat "$work/run-set/config.json"; failures=$((failures + 1))
+fi
+expect_rc 2 "--set of an unknown key" "$xacktr" train --frames 160 --out "$work/run-x" --no-dds --set kfac.lr=1
+grep -q "unknown key 'kfac.lr'" "$work/out.txt" || { echo "FAIL: --set unknown key message"; failures=$((failures + 1)); }
 # --resume takes the run's own settings (2 envs, the simple expert advantage) from its
 # config.json: with the defaults (32 envs) the checkpoint would not match.
 expect_rc 0 "resume with the run's configuration" "$xacktr" train --out "$work/run" --resume --frames 640 --no-dds
@@ -120,7 +129,7 @@ else
   echo "FAIL: metrics record: exit $record_rc, $good_rows of $health_rows RuntimeHealth rows as expected"
   cat "$work/record.txt" "$work/metrics.csv"; failures=$((failures + 1))
 fi
-if [ "$watch_rc" -eq 130 ] && grep -q "$health_run.*update 3 params v3 lag max 0 .*busy: inference" "$work/watch.txt"; then
+if [ "$watch_rc" -eq 130 ] && grep -q "$health_run.*update 3 ranks 1 params v3 lag max 0 .*busy: inference" "$work/watch.txt"; then
   echo "ok: metrics watch shows the health"; passes=$((passes + 1))
 else
   echo "FAIL: metrics watch: exit $watch_rc"; tail -20 "$work/watch.txt"; failures=$((failures + 1))

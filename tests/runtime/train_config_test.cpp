@@ -4,7 +4,10 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <set>
+#include <sstream>
 
+#include "testdata.h"
 #include "xacktr/core/error.h"
 #include "xacktr/kfac/config.h"
 
@@ -122,6 +125,69 @@ TEST(TrainConfig, NumbersThatDoNotFitTheirFieldAreRejectedNamingTheKey) {
   EXPECT_NE(error_of(R"({"rmsprop": {"alpha": 1.5}})").find("rmsprop.alpha must be in [0, 1)"), std::string::npos);
   EXPECT_NE(error_of(R"({"optimizer": "adam"})").find("optimizer: optimizer must be"), std::string::npos);
   EXPECT_EQ(error_of(R"({"num_envs": 16, "seed": 18446744073709551615, "gamma": 0.5})"), "");
+}
+
+TEST(TrainConfig, AnyKeyIsSetFromKeyEqualsValue) {
+  TrainConfig c = set_train_config_key({}, "kfac.kl_clip=0.01");
+  c = set_train_config_key(c, "preprocess.frame_stack=2");
+  c = set_train_config_key(c, "env=maze:my-way-home");  // not JSON: the text itself
+  c = set_train_config_key(c, "mode=pipelined");
+  c = set_train_config_key(c, "clip_rewards=true");
+  c = set_train_config_key(c, "expert=\"data/e.xexp\"");  // JSON text
+  EXPECT_FLOAT_EQ(c.kfac.kl_clip, 0.01F);
+  EXPECT_EQ(c.preprocess.frame_stack, 2);
+  EXPECT_EQ(c.env, "maze:my-way-home");
+  EXPECT_EQ(c.mode, TrainMode::kPipelined);
+  EXPECT_TRUE(c.clip_rewards);
+  EXPECT_EQ(c.expert_path, "data/e.xexp");
+  auto error_of_set = [](const std::string& assignment) {
+    try {
+      (void)set_train_config_key({}, assignment);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::kInvalidArgument);
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error_of_set("nosuch=1").find("--set nosuch=1: unknown key 'nosuch'"), std::string::npos);
+  EXPECT_NE(error_of_set("kfac=1").find("unknown key 'kfac'"), std::string::npos) << "a group is not a key";
+  EXPECT_NE(error_of_set("num_envs=many").find("--set num_envs=many: must be an integer"), std::string::npos);
+  EXPECT_NE(error_of_set("num_envs").find("expected KEY=VALUE"), std::string::npos);
+  EXPECT_NE(error_of_set("seed=-1").find("must not be negative"), std::string::npos);
+}
+
+// docs/training.md's table lists every key of the schema (as `key` or `group.{a,b,...}`) and no
+// other: the table cannot fall behind the code.
+TEST(TrainConfig, TheDocumentedKeysAreTheSchemasKeys) {
+  std::ifstream doc(testing::source_dir() / "docs" / "training.md");
+  ASSERT_TRUE(doc) << "docs/training.md";
+  std::set<std::string> documented;
+  bool in_table = false;
+  for (std::string line; std::getline(doc, line);) {
+    if (line.starts_with("## Configuration")) in_table = true;
+    if (!in_table || !line.starts_with("| `")) {
+      if (in_table && !documented.empty() && !line.starts_with("|")) break;
+      continue;
+    }
+    const std::string first = line.substr(2, line.find(" |", 2) - 2);  // the key column
+    for (std::size_t at = first.find('`'); at != std::string::npos; at = first.find('`', at + 1)) {
+      const std::size_t end = first.find('`', at + 1);
+      const std::string token = first.substr(at + 1, end - at - 1);
+      at = end;
+      if (token.starts_with("--")) continue;  // a flag name in parentheses
+      const std::size_t brace = token.find('{');
+      if (brace == std::string::npos) {
+        documented.insert(token);
+        continue;
+      }
+      std::stringstream leaves(token.substr(brace + 1, token.size() - brace - 2));
+      for (std::string leaf; std::getline(leaves, leaf, ',');) documented.insert(token.substr(0, brace) + leaf);
+    }
+  }
+  const std::vector<std::string> keys = train_config_keys();
+  const std::set<std::string> schema(keys.begin(), keys.end());
+  for (const auto& k : schema) EXPECT_TRUE(documented.contains(k)) << k << " is not in docs/training.md";
+  for (const auto& k : documented) EXPECT_TRUE(schema.contains(k)) << k << " is documented but not a key";
 }
 
 TEST(TrainConfig, TextIsReadLikeAFileNamingItsSource) {

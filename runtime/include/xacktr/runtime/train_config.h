@@ -1,11 +1,14 @@
 // Everything `xacktr train` can be told, with the paper's defaults. Loaded from a JSON file
-// (nlohmann-json) whose keys are the field names below; unknown keys are an error.
+// (nlohmann-json) whose keys are the field names below, in objects for the nested structs
+// ("kfac", "sgd", "rmsprop", "preprocess"); unknown keys are an error. Every key, its type and
+// its range are declared once, in the schema (runtime/src/train_config_keys.cpp).
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "xacktr/emu/preprocess.h"
 #include "xacktr/kfac/config.h"
@@ -92,5 +95,12 @@ struct TrainConfig {
 [[nodiscard]] TrainConfig parse_train_config(std::string_view text, const std::string& source, TrainConfig base = {});
 // The complete config as JSON text (written into every run folder as config.json).
 [[nodiscard]] std::string train_config_json(const TrainConfig& config);
+// One key set from "KEY=VALUE" (`xacktr train --set kfac.kl_clip=0.01`): KEY a path of the
+// schema ("num_envs", "kfac.kl_clip", "preprocess.frame_stack"), VALUE JSON (a number, true,
+// "text") or else plain text. Error(kInvalidArgument) naming the assignment for an unknown key or
+// a value of the wrong type; ranges are validate()'s.
+[[nodiscard]] TrainConfig set_train_config_key(TrainConfig config, std::string_view assignment);
+// Every key of the config file, as the paths set_train_config_key takes (the schema's order).
+[[nodiscard]] std::vector<std::string> train_config_keys();
 
 }  // namespace xacktr::runtime
