@@ -26,8 +26,11 @@ xacktr_add_fuzzer(fuzz_expert_dataset DEPS xacktr::expert)
 xacktr_add_fuzzer(fuzz_nn_checkpoint DEPS xacktr::nn)
 xacktr_add_fuzzer(fuzz_kfac_state DEPS xacktr::kfac)
 xacktr_add_fuzzer(fuzz_train_config DEPS xacktr::runtime)
+xacktr_add_fuzzer(fuzz_run_state DEPS xacktr::runtime)
+target_include_directories(fuzz_run_state PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)  # train_checkpoint.h
 
 add_executable(fuzz_seeds fuzz_seeds.cpp)
 target_link_libraries(fuzz_seeds PRIVATE xacktr_fuzz_support xacktr::expert xacktr::runtime)
+target_include_directories(fuzz_seeds PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 target_compile_definitions(fuzz_seeds PRIVATE XACKTR_FUZZ_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                               XACKTR_FUZZ_CART_DIR="${PROJECT_BINARY_DIR}/roms-free-levels/carts")

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "fuzz_support.h"
+#include "run_state_fixture.h"
 #include "xacktr/core/file_io.h"
 #include "xacktr/core/rng.h"
 #include "xacktr/emu/action_list.h"
@@ -78,6 +79,7 @@ int main(int argc, char** argv) {
   net.init(rng);
   const std::vector<nn::CheckpointSection> sections = {{"counters", {1, 2, 3, 4}}, {"empty", {}}};
   put(out / "fuzz_nn_checkpoint", "small.xckpt", nn::encode_checkpoint(net, sections));
+  put(out / "fuzz_run_state", "fixture.xckpt", fuzz::make_run_state_fixture()->state());
   for (const int updates : {0, 1, 3, 5}) {
     put(out / "fuzz_kfac_state", "after-" + std::to_string(updates), fuzz::kfac_state(*fuzz::trained_kfac(updates)));
   }

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <thread>
 
 #include "commands.h"
 #include "frames_option.h"
@@ -166,6 +167,11 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
     std::printf("data-parallel: %d ranks (%s), %d envs and %d expert samples each\n", ranks, world->transport(),
                 config.num_envs / ranks, config.expert_batch / ranks);
   }
+  const runtime::TrainConfig used = runtime::resolve_threads(config);
+  const bool automatic = config.nn_threads == runtime::kAutoThreads || config.actor_threads == runtime::kAutoThreads;
+  std::printf(
+      "threads: nn %d, actors %d%s\n", used.nn_threads, used.actor_threads,
+      automatic ? (" (\"auto\" on " + std::to_string(std::thread::hardware_concurrency()) + " cores)").c_str() : "");
   std::printf("nn kernels: %s\n", nn::simd_instruction_sets().c_str());
   std::printf("K-FAC eigendecompositions: %s\n", kfac::eigendecomposition_backend().c_str());
   std::fflush(stdout);
@@ -239,10 +245,10 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
     per_thread += part;
   }
   std::printf("  emulation + preprocessing: %.1f s (%s: %s s)\n", t.emulation,
-              config.actor_threads > 0 ? "actor threads" : "on the inference thread", per_thread.c_str());
+              used.actor_threads > 0 ? "actor threads" : "on the inference thread", per_thread.c_str());
   std::printf(
       "  inference thread: inference %.1f s, env steps %.1f s (%s), waiting for the learner %.1f s, other %.1f s\n",
-      t.inference, t.acting, config.actor_threads > 0 ? "waiting for the actor threads" : "stepping them itself",
+      t.inference, t.acting, used.actor_threads > 0 ? "waiting for the actor threads" : "stepping them itself",
       t.waiting, other);
   std::printf("  learner thread: busy %.1f s, idle %.1f s\n", t.learner, t.learner_idle);
   std::printf("checkpoint: %s\n", trainer.checkpoint_path().string().c_str());

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <nlohmann/json.hpp>
+#include <thread>
 #include <utility>
 
 #include "train_config_keys.h"
@@ -82,6 +83,14 @@ void TrainConfig::validate() const {
   require((preprocess.width == 0) == (preprocess.height == 0),
           "preprocess.width and height must both be 0 (no resize) or both set");
   kfac.validate();
+}
+
+TrainConfig resolve_threads(TrainConfig c, unsigned cores) {
+  if (cores == 0) cores = std::max(1U, std::thread::hardware_concurrency());
+  const int n = static_cast<int>(std::min(cores, 256U));
+  if (c.nn_threads == kAutoThreads) c.nn_threads = std::min(n, 8);
+  if (c.actor_threads == kAutoThreads) c.actor_threads = n <= 8 ? 1 : n / 8;
+  return c;
 }
 
 TrainConfig load_train_config(const std::filesystem::path& path, TrainConfig base) {

@@ -119,6 +119,29 @@ ConfigKey plain(std::string path, Get get) {
   return {std::move(path), read, write, {}};
 }
 
+// A thread count: an integer 0..256, or "auto" (kAutoThreads).
+template <typename Get>
+ConfigKey threads(std::string path, Get get) {
+  auto read = [get](TrainConfig& c, const json& v) {
+    if (v.is_string() && v.get<std::string>() == "auto") {
+      get(c) = kAutoThreads;
+    } else if (v.is_number_integer()) {
+      get(c) = get_integer<int>(v);
+    } else {
+      throw_invalid_argument("must be an integer or \"auto\", got " + v.dump());
+    }
+  };
+  auto write = [get](const TrainConfig& c) {
+    const int n = field(get, c);
+    return n == kAutoThreads ? json("auto") : json(n);
+  };
+  auto check = [path, get](const TrainConfig& c) {
+    const int n = field(get, c);
+    if (n != kAutoThreads && (n < 0 || n > 256)) throw_invalid_argument(path + " must be 0..256 or \"auto\"");
+  };
+  return {std::move(path), read, write, check};
+}
+
 // A name key (an enum), through its parse and to_string functions.
 template <typename Get, typename Parse, typename Name>
 ConfigKey named(std::string path, Get get, Parse parse, Name name) {
@@ -143,7 +166,6 @@ constexpr Range kNonNegative{.lo = 0};
 constexpr Range kUnit{.lo = 0, .hi = 1};
 constexpr Range kUnitOpenTop{.lo = 0, .hi = 1, .hi_open = true};
 constexpr Range kAtLeastOne{.lo = 1};
-constexpr Range kThreads{.lo = 0, .hi = 256};
 
 std::vector<ConfigKey> run_keys() {
   std::vector<ConfigKey> k;
@@ -184,10 +206,10 @@ std::vector<ConfigKey> run_keys() {
       "fc_units", [](TrainConfig & c) -> auto& { return c.fc_units; }));
   k.push_back(named(
       "mode", [](TrainConfig & c) -> auto& { return c.mode; }, parse_mode, mode_name));
-  k.push_back(number(
-      "actor_threads", [](TrainConfig & c) -> auto& { return c.actor_threads; }, kThreads));
-  k.push_back(number(
-      "nn_threads", [](TrainConfig & c) -> auto& { return c.nn_threads; }, kThreads));
+  k.push_back(threads(
+      "actor_threads", [](TrainConfig & c) -> auto& { return c.actor_threads; }));
+  k.push_back(threads(
+      "nn_threads", [](TrainConfig & c) -> auto& { return c.nn_threads; }));
   k.push_back(number(
       "log_interval_updates", [](TrainConfig & c) -> auto& { return c.log_interval_updates; }, kAtLeastOne));
   k.push_back(number(

@@ -110,7 +110,7 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
   config_.validate();
   impl_ = std::make_unique<detail::TrainerParts>();
   detail::TrainerParts& m = *impl_;
-  m.config = config_;
+  m.config = resolve_threads(config_);  // config_ keeps "auto" for config.json
   m.hooks = std::move(hooks);
   m.ranks = m.hooks.ranks ? std::move(m.hooks.ranks) : make_single_process_communicator();
   m.learner_ranks = m.ranks->split();
@@ -150,7 +150,7 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
   if (ranks > 1 && m.hooks.expert_source) {
     m.hooks.expert_source = std::make_unique<RankSliceExpertSource>(std::move(m.hooks.expert_source), rank, ranks);
   }
-  m.source = m.hooks.make_experience_source ? m.hooks.make_experience_source(config_)
+  m.source = m.hooks.make_experience_source ? m.hooks.make_experience_source(m.config)
                                             : actor_pool_source(m, std::move(resetter));
   if (!m.source || m.source->num_envs() != m.local_envs || m.source->observation_bytes() != frame.bytes()) {
     throw_invalid_argument("the experience source must have num_envs (per rank) envs with this run's observations");
@@ -159,10 +159,10 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
 
   const detail::ActionDraws draws{.skip_before = rank * m.local_envs, .skip_after = (ranks - 1 - rank) * m.local_envs};
   m.policy =
-      std::make_unique<detail::InferencePolicy>(m.arch, m.local_envs, config_.nn_threads, m.book.action_rng, draws);
+      std::make_unique<detail::InferencePolicy>(m.arch, m.local_envs, m.config.nn_threads, m.book.action_rng, draws);
   Rng init_rng(config_.seed);
   m.policy->network().init(init_rng);
-  m.learner = std::make_unique<Learner>(m.arch, config_, m.policy->network().params(), config_.seed ^ 0xF15E7ULL,
+  m.learner = std::make_unique<Learner>(m.arch, m.config, m.policy->network().params(), config_.seed ^ 0xF15E7ULL,
                                         m.learner_ranks.get());
   for (auto& r : m.rollouts) r.allocate(config_.rollout_steps, m.local_envs, m.source->observation_bytes());
 

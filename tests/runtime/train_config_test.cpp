@@ -190,6 +190,23 @@ TEST(TrainConfig, TheDocumentedKeysAreTheSchemasKeys) {
   for (const auto& k : documented) EXPECT_TRUE(schema.contains(k)) << k << " is documented but not a key";
 }
 
+TEST(TrainConfig, ThreadCountsAreAutoByDefaultAndFollowTheCores) {
+  const TrainConfig defaults;
+  EXPECT_EQ(defaults.nn_threads, kAutoThreads);
+  EXPECT_NE(train_config_json(defaults).find("\"nn_threads\": \"auto\""), std::string::npos);
+  EXPECT_EQ(parse_train_config(train_config_json(defaults), "round trip").actor_threads, kAutoThreads);
+  EXPECT_EQ(resolve_threads(defaults, 2).nn_threads, 2);
+  EXPECT_EQ(resolve_threads(defaults, 2).actor_threads, 1);
+  EXPECT_EQ(resolve_threads(defaults, 64).nn_threads, 8);
+  EXPECT_EQ(resolve_threads(defaults, 64).actor_threads, 8);
+  EXPECT_EQ(resolve_threads(parse_train_config(R"({"nn_threads": 3, "actor_threads": 0})", "explicit"), 64).nn_threads,
+            3);
+  EXPECT_EQ(resolve_threads(parse_train_config(R"({"actor_threads": 0})", "explicit"), 64).actor_threads, 0);
+  EXPECT_NE(error_of(R"({"nn_threads": "many"})").find("nn_threads: must be an integer or \"auto\""),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"nn_threads": 300})").find("nn_threads must be 0..256 or \"auto\""), std::string::npos);
+}
+
 TEST(TrainConfig, TextIsReadLikeAFileNamingItsSource) {
   const TrainConfig c = parse_train_config(R"({"num_envs": 8, "kfac": {"kl_clip": 0.01}})", "inline");
   EXPECT_EQ(c.num_envs, 8);

@@ -38,6 +38,9 @@ struct RmspropConfig {
   float max_grad_norm = 0.5F;  // global L2 norm clip; 0 = none
 };
 
+// A thread count of "auto" in the config file: chosen from the machine's cores (resolve_threads).
+inline constexpr int kAutoThreads = -1;
+
 struct TrainConfig {
   std::string env = "maze:my-way-home-very-sparse";
   std::string expert_path;  // expert dataset (empty: plain ACKTR)
@@ -67,8 +70,8 @@ struct TrainConfig {
   int fc_units = 512;  // width of the fully connected layer (paper: 512)
 
   TrainMode mode = TrainMode::kSynchronous;
-  int actor_threads = 1;                           // emulator threads
-  int nn_threads = 2;                              // OpenMP threads of the learner's network calls
+  int actor_threads = kAutoThreads;                // emulator threads (0: the inference thread steps)
+  int nn_threads = kAutoThreads;                   // threads of the network's calls (0: OpenMP's count)
   OptimizerKind optimizer = OptimizerKind::kKfac;  // ACKTR (paper)
   kfac::KfacConfig kfac;                           // lr 0.125 (paper), momentum 0.9, kl_clip 0.001, ...
   SgdConfig sgd;
@@ -87,6 +90,13 @@ struct TrainConfig {
     return static_cast<std::int64_t>(num_envs) * rollout_steps * preprocess.frame_skip;
   }
 };
+
+// `config` with its "auto" thread counts chosen for a machine of `cores` hardware threads (0: this
+// one's, std::thread::hardware_concurrency): nn_threads = min(cores, 8) (the learner bounds
+// training; 8 is where the paper's net at batch 640 is expected to stop scaling, unmeasured
+// beyond 2), actor_threads = 1 up to 8 cores, else cores / 8 (the envs need a few per cent of a
+// core per 1,000 agent steps/s, docs/BENCHMARKS.md). Explicit counts are kept.
+[[nodiscard]] TrainConfig resolve_threads(TrainConfig config, unsigned cores = 0);
 
 // Reads a JSON config file on top of `base` (only the keys present change). Error(kBadInput)
 // naming the file and the key on a parse error, a wrong type or an unknown key.
