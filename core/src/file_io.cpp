@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -20,9 +21,12 @@ namespace {
 
 }  // namespace
 
-std::vector<std::uint8_t> read_file(const std::filesystem::path& path, std::size_t max_bytes) {
-  // Before opening: a FIFO would block the open until a writer comes, a directory or a device has
-  // no meaningful size, and a huge file is refused before any byte is read.
+namespace {
+
+// Opens a regular file of at most max_bytes for reading, positioned at 0; its size in `size`.
+// Before opening: a FIFO would block the open until a writer comes, a directory or a device has no
+// meaningful size, and a huge file is refused before any byte is read.
+std::ifstream open_regular(const std::filesystem::path& path, std::size_t max_bytes, std::size_t& size) {
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(status)) throw_io(path.string(), "cannot open for reading: no such file");
@@ -42,15 +46,39 @@ std::vector<std::uint8_t> read_file(const std::filesystem::path& path, std::size
   if (!in) throw_io(path.string(), "cannot open for reading");
   const auto end = in.tellg();
   if (end < 0) throw_io(path.string(), "cannot determine size (not a regular file?)");
-  const auto size = static_cast<std::size_t>(end);
+  size = static_cast<std::size_t>(end);
   if (size > max_bytes) {
     throw_io(path.string(), "too large: " + std::to_string(size) + " bytes (limit " + std::to_string(max_bytes) + ")");
   }
-  std::vector<std::uint8_t> bytes(size);
   in.seekg(0);
-  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size))) {
+  return in;
+}
+
+void read_into(std::ifstream& in, const std::filesystem::path& path, std::span<std::uint8_t> out) {
+  if (!out.empty() && !in.read(reinterpret_cast<char*>(out.data()), static_cast<std::streamsize>(out.size()))) {
     throw_io(path.string(), "read failed");
   }
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> read_file(const std::filesystem::path& path, std::size_t max_bytes) {
+  std::size_t size = 0;
+  std::ifstream in = open_regular(path, max_bytes, size);
+  std::vector<std::uint8_t> bytes(size);
+  read_into(in, path, bytes);
+  return bytes;
+}
+
+std::vector<std::uint8_t> read_format_file(const std::filesystem::path& path, const FormatExpectation& expect,
+                                           std::size_t max_bytes) {
+  std::size_t size = 0;
+  std::ifstream in = open_regular(path, max_bytes, size);
+  std::vector<std::uint8_t> bytes(std::min(size, kFormatHeaderSize));
+  read_into(in, path, bytes);
+  (void)check_format_header(bytes, size, path.string(), expect);
+  bytes.resize(size);
+  read_into(in, path, std::span(bytes).subspan(kFormatHeaderSize));
   return bytes;
 }
 

@@ -272,11 +272,19 @@ void write_dataset(const std::filesystem::path& path, const ExpertDataset& datas
   write_file_atomic(path, bytes);
 }
 
+namespace {
+
+// An .xexp file, its header checked before the rest is read.
+std::vector<std::uint8_t> read_dataset_file(const std::filesystem::path& path) {
+  return read_format_file(path, {.kind = "EXPT", .version = kExpertFormatVersion});
+}
+
+}  // namespace
+
 ExpertDataset read_dataset(const std::filesystem::path& path, const DatasetExpectation& expect) {
   std::error_code ec;
   if (!std::filesystem::is_directory(path, ec)) {
-    const std::vector<std::uint8_t> bytes = read_file(path);
-    return decode_dataset(bytes, path.string(), expect);
+    return decode_dataset(read_dataset_file(path), path.string(), expect);
   }
   std::vector<std::filesystem::path> files;
   for (const auto& entry : std::filesystem::directory_iterator(path, ec)) {
@@ -287,7 +295,7 @@ ExpertDataset read_dataset(const std::filesystem::path& path, const DatasetExpec
   if (files.empty()) throw_bad_input(path.string(), std::string("folder holds no ") + kExpertFileExtension + " files");
   ExpertDataset merged;
   for (std::size_t f = 0; f < files.size(); ++f) {
-    ExpertDataset part = decode_dataset(read_file(files[f]), files[f].string(), expect);
+    ExpertDataset part = decode_dataset(read_dataset_file(files[f]), files[f].string(), expect);
     if (f == 0) {
       merged.meta = part.meta;
     } else if (!(part.meta == merged.meta)) {

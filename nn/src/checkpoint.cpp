@@ -105,7 +105,7 @@ void save_checkpoint(const std::filesystem::path& path, const Network& net,
 }
 
 Checkpoint read_checkpoint(const std::filesystem::path& path) {
-  const std::vector<std::uint8_t> bytes = read_file(path);
+  const std::vector<std::uint8_t> bytes = read_format_file(path, {.kind = "CKPT", .version = kCheckpointVersion});
   return decode_checkpoint(bytes, path.string());
 }
 

@@ -39,6 +39,10 @@ void check_resumable(const std::filesystem::path& path, std::uint32_t version) {
 
 }  // namespace
 
+std::vector<std::uint8_t> read_run_state_file(const std::filesystem::path& path) {
+  return read_format_file(path, {.kind = "TRUN", .version = kRunStateVersion, .min_version = kOldestModelVersion});
+}
+
 std::vector<std::uint8_t> run_state_bytes(const nn::Architecture& arch, const Learner& learner,
                                           const ExperienceSource& source, const RunBook& book, int ranks) {
   std::vector<std::uint8_t> out;
@@ -107,7 +111,7 @@ void load_run_state(const std::filesystem::path& path, std::span<const std::uint
 
 std::vector<float> load_run_params(const std::filesystem::path& path, const nn::Architecture& arch,
                                    std::size_t param_count) {
-  const std::vector<std::uint8_t> bytes = read_file(path);
+  const std::vector<std::uint8_t> bytes = read_run_state_file(path);
   const OpenedRun run = open_run(bytes, path, nullptr);
   ByteReader r(run.payload, path.string());
   const std::string described = r.get_string();

@@ -37,6 +37,9 @@ struct RunBook {
   Rng expert_rng;
 };
 
+// A TRUN file's bytes, its header checked before the rest is read (read_format_file).
+[[nodiscard]] std::vector<std::uint8_t> read_run_state_file(const std::filesystem::path& path);
+
 // The whole state as a TRUN file's bytes, of a run of `ranks` ranks. Between updates only: the
 // learner thread must not be running an update. Collective in a data-parallel run (the source
 // gathers every rank's envs).

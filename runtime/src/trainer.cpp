@@ -87,7 +87,7 @@ std::unique_ptr<ExperienceSource> actor_pool_source(const detail::TrainerParts& 
 // broadcasts them. A rank that cannot read it throws; in an MPI job the tool then aborts the job.
 std::vector<std::uint8_t> read_checkpoint(const detail::TrainerParts& m) {
   std::vector<std::uint8_t> bytes;
-  if (m.writes_files()) bytes = read_file(m.checkpoint_path());
+  if (m.writes_files()) bytes = detail::read_run_state_file(m.checkpoint_path());
   if (m.ranks->size() > 1) m.ranks->broadcast(bytes, 0);
   return bytes;
 }

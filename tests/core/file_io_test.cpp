@@ -93,5 +93,39 @@ TEST(FileIo, NonRegularFilesAreRefusedNamingWhatTheyAre) {
   std::filesystem::remove_all(dir);
 }
 
+// read_format_file checks the header against the file's size before it reads the rest: a 1 GiB
+// sparse file with a wrong kind (or a size its header does not promise) is refused at once.
+TEST(FileIo, FormatFilesAreJudgedByTheirHeaderBeforeTheyAreRead) {
+  const auto dir = std::filesystem::temp_directory_path() / ("xacktr_fmt_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::vector<std::uint8_t> blob;
+  const std::size_t at = begin_format(blob, "TEST", 2, 7);
+  blob.insert(blob.end(), {1, 2, 3});
+  finish_format(blob, at);
+  write_file_atomic(dir / "ok.bin", blob);
+  const FormatExpectation expect{.kind = "TEST", .version = 2};
+  EXPECT_EQ(read_format_file(dir / "ok.bin", expect), blob);
+  auto bad_input = [&](const std::filesystem::path& p, const FormatExpectation& e) {
+    try {
+      (void)read_format_file(p, e);
+    } catch (const Error& err) {
+      EXPECT_EQ(err.kind(), ErrorKind::kBadInput);
+      EXPECT_NE(std::string(err.what()).find(p.string()), std::string::npos) << err.what();
+      return std::string(err.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(bad_input(dir / "ok.bin", {.kind = "CKPT", .version = 2}).find("expected 'CKPT'"), std::string::npos);
+  EXPECT_NE(bad_input(dir / "ok.bin", {.kind = "TEST", .version = 3}).find("format version 2"), std::string::npos);
+  const auto huge = dir / "huge.bin";
+  write_file_atomic(huge, blob);
+  std::filesystem::resize_file(huge, std::uintmax_t{1} << 30U);  // sparse: the header stays, the size grows
+  EXPECT_NE(bad_input(huge, expect).find("unexpected bytes after the payload"), std::string::npos);
+  EXPECT_NE(bad_input(huge, {.kind = "CKPT", .version = 2}).find("expected 'CKPT'"), std::string::npos);
+  write_file_atomic(dir / "short.bin", std::vector<std::uint8_t>(blob.begin(), blob.begin() + 20));
+  EXPECT_NE(bad_input(dir / "short.bin", expect).find("truncated: 20 bytes"), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace xacktr

@@ -47,6 +47,12 @@ std::size_t begin_format(std::vector<std::uint8_t>& out, std::string_view kind, 
                          std::uint64_t content_hash);
 void finish_format(std::vector<std::uint8_t>& out, std::size_t header_offset);
 
+// The header checks alone, on the first bytes of a blob of `total_size` bytes (the file's size):
+// magic, kind, reserved bytes, version, and a payload size that fits exactly. Error(kBadInput)
+// as open_format; read_format_file runs it before reading a whole file.
+FormatHeader check_format_header(std::span<const std::uint8_t> head, std::uint64_t total_size, std::string_view source,
+                                 const FormatExpectation& expect);
+
 // Validates magic, kind, version, size, checksum and content hash; throws Error(kBadInput) naming
 // `source` and the first problem found. Trailing bytes after the payload are rejected.
 [[nodiscard]] OpenedFormat open_format(std::span<const std::uint8_t> bytes, std::string_view source,

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -82,7 +83,14 @@ enum class Topic : std::uint8_t { kProgress, kEpisodeEnd, kHealth };
 [[nodiscard]] std::string_view topic_dds_name(Topic topic) noexcept;
 [[nodiscard]] std::string_view topic_short_name(Topic topic) noexcept;
 
+// Alternative i holds the samples of Topic i (ReceivedSample::topic() relies on it).
 using SampleData = std::variant<ProgressSample, EpisodeEndSample, HealthSample>;
+template <Topic T>
+using SampleOf = std::variant_alternative_t<static_cast<std::size_t>(T), SampleData>;
+static_assert(std::is_same_v<SampleOf<Topic::kProgress>, ProgressSample> &&
+                  std::is_same_v<SampleOf<Topic::kEpisodeEnd>, EpisodeEndSample> &&
+                  std::is_same_v<SampleOf<Topic::kHealth>, HealthSample> && std::variant_size_v<SampleData> == 3,
+              "Topic and SampleData must list the topics in the same order");
 
 // What a subscriber receives: the data plus the writer's run id and DDS source timestamp.
 struct ReceivedSample {
