@@ -206,7 +206,7 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
                                                 .value_loss = r.value_loss,
                                                 .entropy = r.entropy,
                                                 .expert_loss = r.expert_loss,
-                                                .kl_clip_scale = r.kl_scale,
+                                                .step_scale = r.step_scale,
                                                 .learning_rate = r.learning_rate,
                                                 .elapsed_seconds = r.seconds});
     };

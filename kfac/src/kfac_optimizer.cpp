@@ -394,7 +394,7 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
     if (config_.cold_max_grad_norm > 0.0F && report.gradient_norm > config_.cold_max_grad_norm) {
       scale = static_cast<float>(config_.cold_max_grad_norm / report.gradient_norm);
     }
-    report.scale = scale;
+    report.step_scale = scale;
     for (std::size_t i = 0; i < layers_.size(); ++i) {
       update_scratch_[i].noalias() = m * velocity_[i] + scale * gradients[i];
       if (!update_scratch_[i].allFinite()) return skip("non-finite update in layer '" + layers_[i].name + "'");
@@ -449,7 +449,7 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
   const float scale =
       report.vfv > 0.0 ? static_cast<float>(std::min(1.0, std::sqrt(static_cast<double>(config_.kl_clip) / report.vfv)))
                        : 1.0F;
-  report.scale = scale;
+  report.step_scale = scale;
   // Baselines keeps the K-FAC momentum apart from the cold one: it starts from zero.
   const float m_eff = kfac_steps_ == 0 ? 0.0F : m;
   std::vector<char> finite(2 * n_layers, 1);

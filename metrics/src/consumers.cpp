@@ -64,7 +64,7 @@ constexpr const char* kColumns[] = {"topic",
                                     "value_loss",
                                     "entropy",
                                     "expert_loss",
-                                    "kl_clip_scale",
+                                    "step_scale",
                                     "learning_rate",
                                     "elapsed_seconds",
                                     "env_id",
@@ -156,7 +156,7 @@ std::string csv_row(const ReceivedSample& sample) {
           set("value_loss", number(d.value_loss));
           set("entropy", number(d.entropy));
           set("expert_loss", number(d.expert_loss));
-          set("kl_clip_scale", number(d.kl_clip_scale));
+          set("step_scale", number(d.step_scale));
           set("learning_rate", number(d.learning_rate));
           set("elapsed_seconds", number(d.elapsed_seconds));
         } else if constexpr (std::is_same_v<T, EpisodeEndSample>) {
@@ -223,7 +223,7 @@ std::string WatchState::render(bool ansi) const {
     line("%-24.24s %8llu %12llu %9.1f %8llu %9.3f %9.3f %9.4f %9.4f %8.4f %9.4f %6.3f %9.2e", id.c_str(),
          static_cast<unsigned long long>(p.update), static_cast<unsigned long long>(p.frames), p.frames_per_second,
          static_cast<unsigned long long>(p.episodes), p.mean_return, p.median_return, p.policy_loss, p.value_loss,
-         p.entropy, p.expert_loss, p.kl_clip_scale, p.learning_rate);
+         p.entropy, p.expert_loss, p.step_scale, p.learning_rate);
   }
   bool any_health = false;
   for (const auto& [id, run] : runs_) {

@@ -20,7 +20,7 @@ void copy_progress_fields(Dst& dst, const Src& src) noexcept {
   dst.value_loss = src.value_loss;
   dst.entropy = src.entropy;
   dst.expert_loss = src.expert_loss;
-  dst.kl_clip_scale = src.kl_clip_scale;
+  dst.step_scale = src.step_scale;
   dst.learning_rate = src.learning_rate;
   dst.elapsed_seconds = src.elapsed_seconds;
 }

@@ -91,7 +91,7 @@ class KfacLearnerOptimizer final : public Optimizer {
     return {.kind = report_kind(r.kind),
             .update_index = r.update_index,
             .learning_rate = r.learning_rate,
-            .step_scale = r.scale,
+            .step_scale = r.step_scale,
             .gradient_norm = r.gradient_norm,
             .skip_reason = r.skip_reason};
   }

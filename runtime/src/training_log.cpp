@@ -43,7 +43,10 @@ std::ofstream open_append(const std::filesystem::path& path, const std::string& 
   return out;
 }
 
-std::vector<std::vector<double>> read_numeric_csv(const std::filesystem::path& path, const std::string& header) {
+// `headers`: the accepted first lines (the current one first); all have the same column count.
+std::vector<std::vector<double>> read_numeric_csv(const std::filesystem::path& path,
+                                                  const std::vector<std::string>& headers) {
+  const std::string& header = headers.front();
   std::vector<std::vector<double>> rows;
   std::istringstream in(read_text_file(path));
   std::string line;
@@ -52,7 +55,9 @@ std::vector<std::vector<double>> read_numeric_csv(const std::filesystem::path& p
   while (std::getline(in, line)) {
     ++line_number;
     if (line_number == 1) {
-      if (line != header) throw_bad_input(path.string() + ":1", "unexpected header (not an xacktr log?)");
+      if (std::find(headers.begin(), headers.end(), line) == headers.end()) {
+        throw_bad_input(path.string() + ":1", "unexpected header (not an xacktr log?)");
+      }
       continue;
     }
     if (line.empty()) continue;
@@ -81,8 +86,19 @@ std::vector<std::vector<double>> read_numeric_csv(const std::filesystem::path& p
 
 std::string progress_csv_header() {
   return "update,frames,seconds,fps,episodes,mean_return,median_return,policy_loss,value_loss,entropy,"
-         "expert_loss,kl_scale,learning_rate";
+         "expert_loss,step_scale,learning_rate";
 }
+
+namespace {
+
+// The header progress.csv had before the step scale got its name (kl_scale), which runs resumed
+// from then keep: read like the new one.
+std::string older_progress_csv_header() {
+  std::string h = progress_csv_header();
+  return h.replace(h.find("step_scale"), 10, "kl_scale");
+}
+
+}  // namespace
 
 std::string eval_csv_header() { return "update,frames,episodes,mean_return,median_return"; }
 
@@ -99,7 +115,7 @@ void TrainingLog::write(const ProgressRow& r) {
   std::snprintf(line, sizeof line, "%lld,%lld,%.3f,%.1f,%lld,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g",
                 static_cast<long long>(r.update), static_cast<long long>(r.frames), r.seconds, r.frames_per_second,
                 static_cast<long long>(r.episodes), r.mean_return, r.median_return, r.policy_loss, r.value_loss,
-                r.entropy, r.expert_loss, r.kl_scale, r.learning_rate);
+                r.entropy, r.expert_loss, r.step_scale, r.learning_rate);
   progress_ << line << '\n' << std::flush;
   if (!progress_) throw_io((dir_ / "progress.csv").string(), "write failed");
 }
@@ -115,7 +131,7 @@ void TrainingLog::write(const EvalRow& r) {
 
 std::vector<ProgressRow> read_progress_csv(const std::filesystem::path& path) {
   std::vector<ProgressRow> out;
-  for (const auto& v : read_numeric_csv(path, progress_csv_header())) {
+  for (const auto& v : read_numeric_csv(path, {progress_csv_header(), older_progress_csv_header()})) {
     ProgressRow r;
     r.update = static_cast<std::int64_t>(v[0]);
     r.frames = static_cast<std::int64_t>(v[1]);
@@ -128,7 +144,7 @@ std::vector<ProgressRow> read_progress_csv(const std::filesystem::path& path) {
     r.value_loss = v[8];
     r.entropy = v[9];
     r.expert_loss = v[10];
-    r.kl_scale = v[11];
+    r.step_scale = v[11];
     r.learning_rate = v[12];
     out.push_back(r);
   }
@@ -138,7 +154,7 @@ std::vector<ProgressRow> read_progress_csv(const std::filesystem::path& path) {
 std::vector<EvalRow> read_eval_csv(const std::filesystem::path& path) {
   std::vector<EvalRow> out;
   if (!std::filesystem::exists(path)) return out;
-  for (const auto& v : read_numeric_csv(path, eval_csv_header())) {
+  for (const auto& v : read_numeric_csv(path, {eval_csv_header()})) {
     out.push_back(
         {static_cast<std::int64_t>(v[0]), static_cast<std::int64_t>(v[1]), static_cast<int>(v[2]), v[3], v[4]});
   }
@@ -179,11 +195,11 @@ std::string progress_line(const ProgressRow& row, double fraction, double eta_se
   char line[512];
   std::snprintf(line, sizeof line,
                 "[%s] %5.1f%% update %lld frames %s %s fps episodes %lld return mean %.3f median %.3f | pl %.3f "
-                "vl %.3f ent %.3f exp %.3f kl %.2f | ETA %s",
+                "vl %.3f ent %.3f exp %.3f scale %.2f | ETA %s",
                 bar, 100 * clamped, static_cast<long long>(row.update),
                 format_count(static_cast<double>(row.frames)).c_str(), format_count(row.frames_per_second).c_str(),
                 static_cast<long long>(row.episodes), row.mean_return, row.median_return, row.policy_loss,
-                row.value_loss, row.entropy, row.expert_loss, row.kl_scale, format_duration(eta_seconds).c_str());
+                row.value_loss, row.entropy, row.expert_loss, row.step_scale, format_duration(eta_seconds).c_str());
   return line;
 }
 

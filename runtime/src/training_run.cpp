@@ -180,7 +180,7 @@ void TrainingRun::log_update() {
                         .value_loss = s.value_loss,
                         .entropy = s.entropy,
                         .expert_loss = s.expert_loss,
-                        .kl_scale = s.report.step_scale,
+                        .step_scale = s.report.step_scale,
                         .learning_rate = s.report.learning_rate};
   if (m_.hooks.on_progress) m_.hooks.on_progress(row);
   if (m_.hooks.on_health) report_health();

@@ -150,8 +150,8 @@ void check_update_rule(float kl_clip, bool expect_clipped) {
     const double vfv = lr * lr * (p.cast<double>().array() * grad.cast<double>().array()).sum();
     EXPECT_NEAR(r.vfv, vfv, 1e-6 * vfv);
     const double scale = std::min(1.0, std::sqrt(c.kl_clip / vfv));
-    EXPECT_NEAR(r.scale, scale, 1e-6);
-    EXPECT_EQ(r.scale < 1.0F, expect_clipped);
+    EXPECT_NEAR(r.step_scale, scale, 1e-6);
+    EXPECT_EQ(r.step_scale < 1.0F, expect_clipped);
     velocity = (k == 0 ? 0.0F : c.momentum) * velocity + static_cast<float>(scale) * p;
     const RowMatrixXf expected = before - c.learning_rate * (1.0F - c.momentum) * velocity;
     EXPECT_LT((w - expected).cwiseAbs().maxCoeff(), 1e-5F);
@@ -252,7 +252,7 @@ TEST(KfacUpdate, ColdIterationsAreClippedMomentumSgdThenKfac) {
     EXPECT_FALSE(opt.has_preconditioner());
     const double norm = grad.cast<double>().norm();
     EXPECT_NEAR(r.gradient_norm, norm, 1e-5 * norm);
-    EXPECT_NEAR(r.scale, 0.5 / norm, 1e-6);
+    EXPECT_NEAR(r.step_scale, 0.5 / norm, 1e-6);
     v = c.momentum * v + static_cast<float>(0.5 / norm) * grad;
     EXPECT_LT((w - (before - 0.05F * v)).cwiseAbs().maxCoeff(), 1e-6F);
   }

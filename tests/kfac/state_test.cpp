@@ -224,7 +224,7 @@ void expect_lockstep(KfacOptimizer& x, KfacOptimizer& y, AroundY&& around_y) {
     const UpdateReport ry = dy.update(y);
     around_y();
     EXPECT_EQ(rx.refreshed, ry.refreshed) << u;
-    EXPECT_EQ(rx.scale, ry.scale) << u;
+    EXPECT_EQ(rx.step_scale, ry.step_scale) << u;
   }
   for (std::size_t i = 0; i < kNet.size(); ++i) EXPECT_EQ(dx.weights[i], dy.weights[i]);
   EXPECT_EQ(state_of(x), state_of(y));

@@ -24,7 +24,7 @@ class ConsumersTest : public ::testing::Test {
 TEST_F(ConsumersTest, CsvHeaderAndRowsHaveTheDocumentedColumns) {
   EXPECT_EQ(csv_header(),
             "topic,run_id,source_timestamp_ns,update,frames,frames_per_second,episodes,mean_return,median_return,"
-            "policy_loss,value_loss,entropy,expert_loss,kl_clip_scale,learning_rate,elapsed_seconds,env_id,"
+            "policy_loss,value_loss,entropy,expert_loss,step_scale,learning_rate,elapsed_seconds,env_id,"
             "episode_return,length_steps,cells_visited,rings,threads,parameter_version,max_parameter_lag,"
             "mean_parameter_lag,metrics_published,metrics_dropped,ranks");
   ProgressSample p;
@@ -38,7 +38,7 @@ TEST_F(ConsumersTest, CsvHeaderAndRowsHaveTheDocumentedColumns) {
   p.value_loss = 0.5;
   p.entropy = 1.75;
   p.expert_loss = 0.03125;
-  p.kl_clip_scale = 1;
+  p.step_scale = 1;
   p.learning_rate = 0.00025;
   p.elapsed_seconds = 42.5;
   EXPECT_EQ(

@@ -43,7 +43,7 @@ inline std::vector<ProgressSample> expected_progress() {
     p.value_loss = 1.0 / (d + 7.0);
     p.entropy = 1.79 - d * 0.013;
     p.expert_loss = 0.25 / d;
-    p.kl_clip_scale = 1.0 / (1.0 + d);
+    p.step_scale = 1.0 / (1.0 + d);
     p.learning_rate = 2.5e-4 / d;
     p.elapsed_seconds = 3.75 * d;
     v.push_back(p);

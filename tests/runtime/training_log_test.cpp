@@ -32,10 +32,10 @@ TEST(TrainingLog, ProgressLineShowsBarCountsAndEta) {
                         .value_loss = 0.25,
                         .entropy = 0.875,
                         .expert_loss = 0.125,
-                        .kl_scale = 0.75};
+                        .step_scale = 0.75};
   EXPECT_EQ(progress_line(row, 0.25, 187),
             "[#####...............]  25.0% update 120 frames 1.23M 45.6k fps episodes 77 return mean 0.500 median "
-            "1.000 | pl -0.012 vl 0.250 ent 0.875 exp 0.125 kl 0.75 | ETA 3m07s");
+            "1.000 | pl -0.012 vl 0.250 ent 0.875 exp 0.125 scale 0.75 | ETA 3m07s");
   const std::string hours = progress_line(ProgressRow{.frames = 999}, 1.0, 3720);
   EXPECT_EQ(hours.substr(0, 29), "[####################] 100.0%");
   EXPECT_NE(hours.find("frames 999 0 fps"), std::string::npos) << hours;
@@ -65,7 +65,7 @@ TEST(TrainingLog, RowsRoundTripAndAppendAcrossReopen) {
                           .mean_return = 0.25,
                           .median_return = 0.5,
                           .policy_loss = -0.125,
-                          .kl_scale = 0.75,
+                          .step_scale = 0.75,
                           .learning_rate = 0.125});
   }
   const auto rows = read_progress_csv(dir / "progress.csv");
@@ -74,7 +74,7 @@ TEST(TrainingLog, RowsRoundTripAndAppendAcrossReopen) {
   EXPECT_EQ(rows[1].frames, 5120);
   EXPECT_DOUBLE_EQ(rows[1].mean_return, 0.25);
   EXPECT_DOUBLE_EQ(rows[1].policy_loss, -0.125);
-  EXPECT_DOUBLE_EQ(rows[1].kl_scale, 0.75);
+  EXPECT_DOUBLE_EQ(rows[1].step_scale, 0.75);
   const auto evals = read_eval_csv(dir / "eval.csv");
   ASSERT_EQ(evals.size(), 1U);
   EXPECT_EQ(evals[0].episodes, 5);
@@ -107,6 +107,21 @@ TEST(TrainingLog, ReopeningDropsTheRowsAfterTheKeptUpdate) {
   { const TrainingLog fresh(dir, 0); }
   EXPECT_TRUE(read_progress_csv(dir / "progress.csv").empty());
   EXPECT_TRUE(read_eval_csv(dir / "eval.csv").empty());
+  std::filesystem::remove_all(dir);
+}
+
+// Runs logged before the step scale got its name keep their header (a resume appends to it).
+TEST(TrainingLog, LogsWithTheOlderKlScaleHeaderStillRead) {
+  const auto dir = temp_dir("oldlog");
+  {
+    std::ofstream out(dir / "progress.csv");
+    out << "update,frames,seconds,fps,episodes,mean_return,median_return,policy_loss,value_loss,entropy,"
+           "expert_loss,kl_scale,learning_rate\n1,2,3,4,5,6,7,8,9,10,11,0.5,13\n";
+  }
+  const auto rows = read_progress_csv(dir / "progress.csv");
+  ASSERT_EQ(rows.size(), 1U);
+  EXPECT_DOUBLE_EQ(rows[0].step_scale, 0.5);
+  EXPECT_NE(progress_csv_header().find(",step_scale,"), std::string::npos);
   std::filesystem::remove_all(dir);
 }
 

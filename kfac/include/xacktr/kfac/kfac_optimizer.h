@@ -38,7 +38,7 @@ struct UpdateReport {
   Kind kind = Kind::kSkipped;
   std::int64_t update_index = 0;      // index of this update (counts skipped ones too)
   float learning_rate = 0.0F;         // after decay
-  float scale = 1.0F;                 // K-FAC: KL-clip scale; cold: gradient-norm clip scale
+  float step_scale = 1.0F;            // K-FAC: the KL trust-region factor; cold: the gradient-norm clip factor
   double vfv = 0.0;                   // K-FAC: lr^2 sum p.g (the trust-region quadratic form)
   double gradient_norm = 0.0;         // global L2 norm of the raw gradient
   bool refreshed = false;             // a new preconditioner was installed for this update

@@ -31,7 +31,7 @@ struct ProgressSample {
   double value_loss = 0.0;
   double entropy = 0.0;
   double expert_loss = 0.0;
-  double kl_clip_scale = 0.0;
+  double step_scale = 0.0;  // StepReport::step_scale of the update
   double learning_rate = 0.0;
   double elapsed_seconds = 0.0;
   friend bool operator==(const ProgressSample&, const ProgressSample&) = default;

@@ -25,7 +25,9 @@ struct ProgressRow {
   double value_loss = 0;
   double entropy = 0;
   double expert_loss = 0;
-  double kl_scale = 0;  // K-FAC trust-region scale of the last update
+  // The last update's step scale (StepReport::step_scale): K-FAC's KL trust-region factor, or the
+  // gradient-norm clip factor of a first-order step; 1 = not cut.
+  double step_scale = 0;
   double learning_rate = 0;
 };
 
