@@ -27,6 +27,7 @@ xacktr_add_fuzzer(fuzz_nn_checkpoint DEPS xacktr::nn)
 xacktr_add_fuzzer(fuzz_kfac_state DEPS xacktr::kfac)
 xacktr_add_fuzzer(fuzz_train_config DEPS xacktr::runtime)
 xacktr_add_fuzzer(fuzz_run_state DEPS xacktr::runtime)
+xacktr_add_fuzzer(fuzz_optimizer_state DEPS xacktr::runtime)
 target_include_directories(fuzz_run_state PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)  # train_checkpoint.h
 
 add_executable(fuzz_seeds fuzz_seeds.cpp)

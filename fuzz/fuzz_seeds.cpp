@@ -17,6 +17,7 @@
 #include "xacktr/expert/recorder.h"
 #include "xacktr/expert/replay.h"
 #include "xacktr/nn/checkpoint.h"
+#include "xacktr/runtime/optimizer.h"
 #include "xacktr/runtime/train_config.h"
 
 namespace fs = std::filesystem;
@@ -54,6 +55,24 @@ std::vector<std::uint8_t> dataset_bytes() {
   return expert::encode_dataset(recorder.dataset());
 }
 
+// sgd (first byte 0) and rmsprop (1) states after two steps of a fixed gradient.
+void optimizer_seeds(const fs::path& dir) {
+  for (const auto kind : {runtime::OptimizerKind::kSgd, runtime::OptimizerKind::kRmsprop}) {
+    nn::Network net(fuzz::small_architecture());
+    Rng init(3);
+    net.init(init);
+    runtime::TrainConfig config;
+    config.optimizer = kind;
+    auto opt = runtime::make_optimizer(config, net.layout(), 1);
+    const std::vector<float> grads(net.params().size(), 0.01F);
+    for (int u = 0; u < 2; ++u) (void)opt->step(net, grads);
+    std::vector<std::uint8_t> bytes{static_cast<std::uint8_t>(kind == runtime::OptimizerKind::kRmsprop ? 1 : 0)};
+    ByteWriter w(bytes);
+    opt->save_state(w);
+    put(dir, runtime::to_string(kind), bytes);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -80,6 +99,7 @@ int main(int argc, char** argv) {
   const std::vector<nn::CheckpointSection> sections = {{"counters", {1, 2, 3, 4}}, {"empty", {}}};
   put(out / "fuzz_nn_checkpoint", "small.xckpt", nn::encode_checkpoint(net, sections));
   put(out / "fuzz_run_state", "fixture.xckpt", fuzz::make_run_state_fixture()->state());
+  optimizer_seeds(out / "fuzz_optimizer_state");
   for (const int updates : {0, 1, 3, 5}) {
     put(out / "fuzz_kfac_state", "after-" + std::to_string(updates), fuzz::kfac_state(*fuzz::trained_kfac(updates)));
   }

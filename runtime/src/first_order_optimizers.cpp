@@ -1,6 +1,7 @@
 #include "first_order_optimizers.h"
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "xacktr/core/error.h"
@@ -56,6 +57,7 @@ class FirstOrderOptimizer : public Optimizer {
     in.get_array(std::span(*values), "optimizer state");
     for (const float v : *values) {
       if (!std::isfinite(v)) in.fail("non-finite optimizer state");
+      if (!state_value_allowed(v)) in.fail(std::string("optimizer state value ") + std::to_string(v) + " " + rule());
     }
     return [this, updates, values] {
       updates_ = updates;
@@ -65,6 +67,9 @@ class FirstOrderOptimizer : public Optimizer {
 
  protected:
   [[nodiscard]] virtual float learning_rate() const noexcept = 0;
+  // Whether a (finite) state value can be this optimizer's, and what the rule is (for messages).
+  [[nodiscard]] virtual bool state_value_allowed(float /*v*/) const noexcept { return true; }
+  [[nodiscard]] virtual const char* rule() const noexcept { return ""; }
   // w -= the step for gradient scale * g; `state` is the per-parameter state, updated in place.
   virtual void apply(std::span<float> w, std::span<const float> g, float scale, std::vector<float>& state) const = 0;
 
@@ -104,6 +109,9 @@ class RmspropOptimizer final : public FirstOrderOptimizer {
 
  protected:
   [[nodiscard]] float learning_rate() const noexcept override { return config_.learning_rate; }
+  // A mean square below 0 would take the root of a negative number: NaN parameters.
+  [[nodiscard]] bool state_value_allowed(float v) const noexcept override { return v >= 0.0F; }
+  [[nodiscard]] const char* rule() const noexcept override { return "is negative: a mean square is >= 0"; }
   void apply(std::span<float> w, std::span<const float> g, float scale, std::vector<float>& ms) const override {
     const float a = config_.alpha;
     const float lr = config_.learning_rate;

@@ -19,7 +19,7 @@ struct ConfigKey {
   // a value the field's type cannot hold), without the key's name (the caller adds it). The
   // range is check's, run by validate() once every key is read.
   std::function<void(TrainConfig&, const nlohmann::json&)> read;
-  [[nodiscard]] std::function<nlohmann::json(const TrainConfig&)> write;
+  std::function<nlohmann::json(const TrainConfig&)> write;
   // Error(kInvalidArgument) "<path> must be <range>" when the field is out of its range (no-op
   // for keys without one: text, booleans, names, and kfac.* which KfacConfig::validate checks).
   std::function<void(const TrainConfig&)> check;

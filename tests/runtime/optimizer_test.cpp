@@ -142,6 +142,30 @@ TEST(Optimizers, StateRoundTripsBitForBitAndDamageIsRejected) {
   }
 }
 
+// A checkpoint with a valid checksum may still hold a negative RMSprop mean square (seen while
+// writing fuzz_optimizer_state, whose step property checks it): the next step would take the root
+// of a negative number and make every parameter NaN.
+TEST(Optimizers, ANegativeRmspropMeanSquareIsRejected) {
+  nn::Network net(tiny_arch());
+  auto opt = make_optimizer(config_for(OptimizerKind::kRmsprop), net.layout(), 1);
+  std::vector<std::uint8_t> blob;
+  ByteWriter w(blob);
+  opt->save_state(w);
+  const float negative = -2.0F;
+  std::memcpy(blob.data() + 16, &negative, sizeof negative);
+  ByteReader r(blob, "state");
+  try {
+    (void)opt->stage_state(r);
+    FAIL() << "accepted a negative mean square";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::kBadInput);
+    EXPECT_NE(std::string(e.what()).find("a mean square is >= 0"), std::string::npos) << e.what();
+  }
+  auto sgd = make_optimizer(config_for(OptimizerKind::kSgd), net.layout(), 1);
+  ByteReader sr(blob, "sgd state");
+  sgd->stage_state(sr)();  // a negative velocity is an SGD state like any other
+}
+
 TEST(Optimizers, ParseAndNameEveryKind) {
   for (const OptimizerKind k : {OptimizerKind::kKfac, OptimizerKind::kSgd, OptimizerKind::kRmsprop}) {
     EXPECT_EQ(parse_optimizer(to_string(k)), k);
