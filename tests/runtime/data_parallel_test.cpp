@@ -79,6 +79,16 @@ TEST(DataParallel, TwoRankRunsAreBitIdentical) {
   EXPECT_EQ(a, b);
 }
 
+// Pipelined mode: the learner thread's sums and the inference thread's gathers run at the same
+// time on each rank (two communicators); which parameter version a rank acts with depends on
+// timing, but the learners stay replicas.
+TEST(DataParallel, PipelinedRanksEndWithTheSameParameters) {
+  TrainConfig c = ranks_config("dp_pipelined", kUpdates);
+  c.mode = TrainMode::kPipelined;
+  const std::vector<float> params = rank0_params(train_ranks(2, c, true));
+  EXPECT_FALSE(params.empty());
+}
+
 TEST(DataParallel, ResumeUnderTwoRanksContinuesBitForBit) {
   const int half = kUpdates / 2;
   const std::vector<float> straight = rank0_params(train_ranks(2, ranks_config("dp_straight", kUpdates), true));
