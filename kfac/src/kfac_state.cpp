@@ -92,7 +92,8 @@ KfacOptimizer::StagedStatePtr KfacOptimizer::stage_state(ByteReader& in) const {
               shape_text(s.in_with_bias, s.out, s.spatial_locations));
     }
   }
-  const auto update_count = in.get_in_range<std::int64_t>(0, INT64_MAX, "kfac update count");
+  // Bounded well below the type's maximum: step() counts on from it (INT64_MAX + 1 overflows).
+  const auto update_count = in.get_in_range<std::int64_t>(0, std::int64_t{1} << 62U, "kfac update count");
   const auto kfac_steps = in.get_in_range<std::int64_t>(0, update_count, "kfac step count");
   std::vector<KroneckerFactors> factors = factors_;
   std::vector<Eigen::MatrixXf> velocity = velocity_;

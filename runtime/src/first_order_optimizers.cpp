@@ -51,7 +51,9 @@ class FirstOrderOptimizer : public Optimizer {
   }
 
   std::function<void()> stage_state(ByteReader& in) override {
-    const auto updates = in.get_in_range<std::int64_t>(0, std::numeric_limits<std::int64_t>::max(), "update count");
+    // Bounded well below the type's maximum: step() counts on from it (found by fuzz_optimizer_state).
+    constexpr std::int64_t kMaxUpdates = std::int64_t{1} << 62U;
+    const auto updates = in.get_in_range<std::int64_t>(0, kMaxUpdates, "update count");
     const auto n = in.get_in_range<std::uint64_t>(state_.size(), state_.size(), "optimizer state size");
     auto values = std::make_shared<std::vector<float>>(n);
     in.get_array(std::span(*values), "optimizer state");

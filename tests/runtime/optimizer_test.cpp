@@ -166,6 +166,20 @@ TEST(Optimizers, ANegativeRmspropMeanSquareIsRejected) {
   sgd->stage_state(sr)();  // a negative velocity is an SGD state like any other
 }
 
+// An update count the next step could not count on from (INT64_MAX + 1 overflows; found by
+// fuzz_optimizer_state) is out of range.
+TEST(Optimizers, AnUpdateCountAtTheTypesLimitIsRejected) {
+  nn::Network net(tiny_arch());
+  auto opt = make_optimizer(config_for(OptimizerKind::kSgd), net.layout(), 1);
+  std::vector<std::uint8_t> blob;
+  ByteWriter w(blob);
+  opt->save_state(w);
+  const std::int64_t huge = std::numeric_limits<std::int64_t>::max();
+  std::memcpy(blob.data(), &huge, sizeof huge);
+  ByteReader r(blob, "state");
+  EXPECT_THROW((void)opt->stage_state(r), Error);
+}
+
 TEST(Optimizers, ParseAndNameEveryKind) {
   for (const OptimizerKind k : {OptimizerKind::kKfac, OptimizerKind::kSgd, OptimizerKind::kRmsprop}) {
     EXPECT_EQ(parse_optimizer(to_string(k)), k);
