@@ -92,11 +92,12 @@ std::vector<std::uint8_t> read_checkpoint(const detail::TrainerParts& m) {
   return bytes;
 }
 
-// Data-parallel runs: this rank's share of the envs and of the expert minibatch (checked here, so
-// that an uneven split is refused before anything is built).
+// Data-parallel runs: this rank's share of the envs. Both shares the Learner takes (rank_share of
+// num_envs and expert_batch) are checked here, so that an uneven split is refused before anything
+// is built, with one message for both.
 int local_env_count(const TrainConfig& c, const Communicator& ranks) {
   const int n = ranks.size();
-  if (c.num_envs % n != 0 || (c.expert_coef > 0.0F && c.expert_batch % n != 0)) {
+  if (c.num_envs % n != 0 || c.expert_batch % n != 0) {
     throw_invalid_argument("num_envs (" + std::to_string(c.num_envs) + ") and expert_batch (" +
                            std::to_string(c.expert_batch) + ") must be multiples of the rank count (" +
                            std::to_string(n) + ")");

@@ -35,7 +35,7 @@ Cadence cadence_of(const TrainConfig& c) {
 ExpertFeed expert_feed(TrainerParts& m) {
   if (!m.hooks.expert_source || !(m.config.expert_coef > 0.0F)) return {};
   return {.source = m.hooks.expert_source.get(),
-          .batch = static_cast<std::size_t>(m.config.expert_batch / m.ranks->size()),  // this rank's share
+          .batch = static_cast<std::size_t>(rank_share(m.config.expert_batch, m.ranks.get())),  // this rank's share
           .rng = &m.book.expert_rng,
           .scratch = &m.expert_batch};
 }

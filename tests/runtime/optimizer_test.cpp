@@ -25,6 +25,14 @@ nn::Architecture tiny_arch() {
   return a;
 }
 
+// The optimizer's save_state blob.
+std::vector<std::uint8_t> state_of(const Optimizer& opt) {
+  std::vector<std::uint8_t> blob;
+  ByteWriter w(blob);
+  opt.save_state(w);
+  return blob;
+}
+
 std::vector<float> random_values(std::size_t n, std::uint64_t seed, float scale) {
   Rng rng(seed);
   std::vector<float> v(n);
@@ -108,9 +116,7 @@ TEST(Optimizers, StateRoundTripsBitForBitAndDamageIsRejected) {
     auto opt_a = make_optimizer(config_for(kind), a.layout(), 1);
     const std::size_t n = a.params().size();
     for (int u = 0; u < 2; ++u) (void)opt_a->step(a, random_values(n, 20 + u, 1e-2F));
-    std::vector<std::uint8_t> blob;
-    ByteWriter w(blob);
-    opt_a->save_state(w);
+    const std::vector<std::uint8_t> blob = state_of(*opt_a);
 
     nn::Network b(tiny_arch());
     b.set_params(a.params());
@@ -129,15 +135,10 @@ TEST(Optimizers, StateRoundTripsBitForBitAndDamageIsRejected) {
     const float nan = std::numeric_limits<float>::quiet_NaN();
     std::memcpy(nan_blob.data() + 16 + 4 * 3, &nan, sizeof nan);  // after the counter and the count
     for (const auto& damaged : {std::vector<std::uint8_t>(blob.begin(), blob.end() - 4), nan_blob}) {
-      std::vector<std::uint8_t> before;
-      ByteWriter bw(before);
-      opt_b->save_state(bw);
+      const std::vector<std::uint8_t> before = state_of(*opt_b);
       ByteReader dr(damaged, "damaged state");
       EXPECT_THROW((void)opt_b->stage_state(dr), Error);
-      std::vector<std::uint8_t> after;
-      ByteWriter aw(after);
-      opt_b->save_state(aw);
-      EXPECT_TRUE(before == after);
+      EXPECT_TRUE(before == state_of(*opt_b));
     }
   }
 }
@@ -148,9 +149,7 @@ TEST(Optimizers, StateRoundTripsBitForBitAndDamageIsRejected) {
 TEST(Optimizers, ANegativeRmspropMeanSquareIsRejected) {
   nn::Network net(tiny_arch());
   auto opt = make_optimizer(config_for(OptimizerKind::kRmsprop), net.layout(), 1);
-  std::vector<std::uint8_t> blob;
-  ByteWriter w(blob);
-  opt->save_state(w);
+  std::vector<std::uint8_t> blob = state_of(*opt);
   const float negative = -2.0F;
   std::memcpy(blob.data() + 16, &negative, sizeof negative);
   ByteReader r(blob, "state");
@@ -171,9 +170,7 @@ TEST(Optimizers, ANegativeRmspropMeanSquareIsRejected) {
 TEST(Optimizers, AnUpdateCountAtTheTypesLimitIsRejected) {
   nn::Network net(tiny_arch());
   auto opt = make_optimizer(config_for(OptimizerKind::kSgd), net.layout(), 1);
-  std::vector<std::uint8_t> blob;
-  ByteWriter w(blob);
-  opt->save_state(w);
+  std::vector<std::uint8_t> blob = state_of(*opt);
   const std::int64_t huge = std::numeric_limits<std::int64_t>::max();
   std::memcpy(blob.data(), &huge, sizeof huge);
   ByteReader r(blob, "state");
