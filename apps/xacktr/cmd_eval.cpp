@@ -65,6 +65,7 @@ void run_eval(const EvalArgs& a) {
   }
   std::printf("%s: %d episodes (%s policy): mean %.4f median %.4f\n", a.run_dir.c_str(), a.episodes,
               a.greedy ? "greedy" : "sampled", r.mean_return, r.median_return);
+  if (const std::string m = runtime::milestones_text(r); !m.empty()) std::printf("milestones: %s\n", m.c_str());
   if (!a.video.empty()) std::printf("video: %s (%d frames)\n", a.video.c_str(), video_frames);
   if (!a.visits.empty()) {
     for (const auto& s : seen) {

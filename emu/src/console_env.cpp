@@ -1,6 +1,7 @@
 #include "xacktr/emu/console_env.h"
 
 #include <cstdlib>
+#include <string_view>
 
 #include "xacktr/core/error.h"
 #include "xacktr/emu/console_input.h"
@@ -39,6 +40,24 @@ std::vector<MapPlace> cartridge_room_map(const std::string& title) {
   return {};
 }
 
+// The milestones of the cartridges that mark them, by cartridge title. montezuma-like: object i
+// (rooms.h object_tile[i]: a key 'r' 'b' 'g', a door 'R' 'B' 'G' or a jewel '$') is collected or
+// opened when bit i of the info value "taken" is set; taken keeps its bits for the whole game.
+std::vector<Milestone> cartridge_milestones(const std::string& title, const EnvSpec& spec) {
+  const int taken = info_index(spec, "taken");
+  if (title != "montezuma-like" || taken < 0) return {};
+  constexpr std::string_view kObjectTiles = "$brRRg$$$$rB$$$$G$$r$R$$";
+  Milestone key{"key", taken, 0};
+  Milestone door{"door", taken, 0};
+  Milestone jewel{"jewel", taken, 0};
+  for (std::size_t i = 0; i < kObjectTiles.size(); ++i) {
+    const char tile = kObjectTiles[i];
+    Milestone& kind = tile == '$' ? jewel : (tile >= 'a' && tile <= 'z' ? key : door);
+    kind.mask |= std::int64_t{1} << i;
+  }
+  return {key, door, jewel};
+}
+
 }  // namespace
 
 ConsoleEnv::ConsoleEnv(Cartridge cart, std::string name)
@@ -58,6 +77,7 @@ ConsoleEnv::ConsoleEnv(Cartridge cart, std::string name)
   }
   if (cart_.hud_height > 0) spec_.hud = Rect{0, cart_.hud_y, hw::kScreenWidth, cart_.hud_height};
   spec_.room_map = cartridge_room_map(cart_.title);
+  spec_.milestones = cartridge_milestones(cart_.title, spec_);
   spec_.max_episode_steps = static_cast<int>(std::min<std::uint32_t>(cart_.max_episode_frames, 1U << 30U));
   info_.assign(spec_.info_names.size(), 0);
   reset(0);

@@ -19,6 +19,17 @@ std::int64_t info_value(const Env& env, std::string_view name) {
   return env.info()[static_cast<std::size_t>(index)];
 }
 
+std::uint32_t reached_milestones(const Env& env) noexcept {
+  const auto& milestones = env.spec().milestones;
+  const auto info = env.info();
+  std::uint32_t bits = 0;
+  for (std::size_t m = 0; m < milestones.size() && m < kMaxMilestones; ++m) {
+    const auto index = static_cast<std::size_t>(milestones[m].info_index);
+    if (index < info.size() && (info[index] & milestones[m].mask) != 0) bits |= 1U << m;
+  }
+  return bits;
+}
+
 void check_action(const EnvSpec& spec, int action) {
   if (action < 0 || static_cast<std::size_t>(action) >= spec.action_names.size()) {
     throw_invalid_argument(spec.name + ": action " + std::to_string(action) + " out of range (0.." +

@@ -102,7 +102,8 @@ void ActorPool::step_slice(int thread, std::span<const int> actions, std::uint8_
                               .episode_return = c.episode_return,
                               .length_steps = c.episode_length,
                               .truncated = r.truncated,
-                              .cells_visited = visits_[u].count()};
+                              .cells_visited = visits_[u].count(),
+                              .milestones = emu::reached_milestones(*envs_[u])};
       ++c.episodes;
       c.episode_return = 0;
       c.episode_length = 0;

@@ -10,6 +10,21 @@
 
 namespace xacktr::runtime {
 
+int EvalResult::episodes_reaching(std::size_t m) const noexcept {
+  if (m >= emu::kMaxMilestones) return 0;
+  int n = 0;
+  for (const std::uint32_t bits : milestones) n += static_cast<int>((bits >> m) & 1U);
+  return n;
+}
+
+std::string milestones_text(const EvalResult& result) {
+  std::string text;
+  for (std::size_t m = 0; m < result.milestone_names.size(); ++m) {
+    text += (m > 0 ? ", " : "") + result.milestone_names[m] + " " + std::to_string(result.episodes_reaching(m));
+  }
+  return text.empty() ? text : text + " of " + std::to_string(result.milestones.size()) + " episodes";
+}
+
 EvalResult evaluate_policy(const nn::Network& network, const std::function<std::unique_ptr<emu::Env>(int)>& make_env,
                            const EvalOptions& options) {
   if (options.episodes < 1) throw_invalid_argument("evaluation needs at least one episode");
@@ -58,6 +73,8 @@ EvalResult evaluate_policy(const nn::Network& network, const std::function<std::
       }
     }
   }
+  for (const auto& m : envs.front()->spec().milestones) result.milestone_names.push_back(m.name);
+  for (const auto& env : envs) result.milestones.push_back(emu::reached_milestones(*env));
   const Summary s = summarize(result.returns);
   result.mean_return = s.mean;
   result.median_return = s.median;

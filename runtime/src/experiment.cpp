@@ -186,6 +186,11 @@ FinalEvaluation evaluate_finished_run(const ExperimentSpec& spec, const std::fil
                     .mean_return = r.mean_return,
                     .median_return = r.median_return,
                     .returns = r.returns};
+  json reached = json::array();  // in the env's milestone order
+  for (std::size_t m = 0; m < r.milestone_names.size(); ++m) {
+    e.milestones.emplace_back(r.milestone_names[m], r.episodes_reaching(m));
+    reached.push_back({{"name", r.milestone_names[m]}, {"episodes", e.milestones.back().second}});
+  }
   write_json(run_dir / "final_eval.json", {{"episodes", e.episodes},
                                            {"seed", e.seed},
                                            {"greedy", e.greedy},
@@ -193,23 +198,28 @@ FinalEvaluation evaluate_finished_run(const ExperimentSpec& spec, const std::fil
                                            {"frames", e.frames},
                                            {"mean_return", e.mean_return},
                                            {"median_return", e.median_return},
-                                           {"returns", e.returns}});
+                                           {"returns", e.returns},
+                                           {"milestones", reached}});
   return e;
 }
 
 FinalEvaluation read_final_evaluation(const std::filesystem::path& path) {
   const json j = read_json(path);
   try {
-    return {.episodes = j.at("episodes").get<int>(),
-            .seed = j.at("seed").get<std::uint64_t>(),
-            .greedy = j.at("greedy").get<bool>(),
-            .update = j.at("update").get<std::int64_t>(),
-            .frames = j.at("frames").get<std::int64_t>(),
-            .mean_return = j.at("mean_return").get<double>(),
-            .median_return = j.at("median_return").get<double>(),
-            .returns = j.at("returns").get<std::vector<double>>()};
-  } catch (const json::exception& e) {
-    throw_bad_input(path.string(), std::string("not a final evaluation: ") + e.what());
+    FinalEvaluation e{.episodes = j.at("episodes").get<int>(),
+                      .seed = j.at("seed").get<std::uint64_t>(),
+                      .greedy = j.at("greedy").get<bool>(),
+                      .update = j.at("update").get<std::int64_t>(),
+                      .frames = j.at("frames").get<std::int64_t>(),
+                      .mean_return = j.at("mean_return").get<double>(),
+                      .median_return = j.at("median_return").get<double>(),
+                      .returns = j.at("returns").get<std::vector<double>>()};
+    for (const auto& m : j.value("milestones", json::array())) {
+      e.milestones.emplace_back(m.at("name").get<std::string>(), m.at("episodes").get<int>());
+    }
+    return e;
+  } catch (const json::exception& error) {
+    throw_bad_input(path.string(), std::string("not a final evaluation: ") + error.what());
   }
 }
 

@@ -10,6 +10,7 @@
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
 #include "xacktr/runtime/experiment.h"
+#include "xacktr/runtime/milestone_log.h"
 #include "xacktr/runtime/plot.h"
 #include "xacktr/runtime/training_log.h"
 
@@ -24,12 +25,14 @@ struct RunSummary {
   std::optional<std::int64_t> first_success_frames;  // first logged training mean above 0
   std::optional<std::int64_t> threshold_frames;      // first logged training mean >= threshold
   double wall_seconds = 0;                           // over every segment (resumes restart the clock)
+  std::optional<std::vector<MilestoneRow>> firsts;   // milestones.csv; none when the run has no such file
 };
 
 RunSummary summarize_run(const ExperimentSpec& spec, const ExperimentRun& run) {
   RunSummary s{.seed = run.seed, .state = run_state(run.dir)};
   if (std::filesystem::exists(run.dir / "progress.csv")) s.rows = read_progress_csv(run.dir / "progress.csv");
   if (s.state == RunState::kFinished) s.eval = read_final_evaluation(run.dir / "final_eval.json");
+  if (std::filesystem::exists(run.dir / "milestones.csv")) s.firsts = read_milestones_csv(run.dir / "milestones.csv");
   double segment_end = 0;
   for (const auto& r : s.rows) {
     if (r.seconds < segment_end) s.wall_seconds += segment_end;  // a resume restarted the clock
@@ -99,6 +102,68 @@ ChartSeries curve_of(const std::string& name, const std::vector<RunSummary>& run
     series.band_high.push_back(v.hi);
   }
   return series;
+}
+
+// The milestone names of the runs (training logs and final evaluations), in order of appearance.
+std::vector<std::string> milestone_names(const std::map<std::string, std::vector<RunSummary>>& by_setting) {
+  std::vector<std::string> names;
+  auto add = [&](const std::string& n) {
+    if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+  };
+  for (const auto& [setting, runs] : by_setting) {
+    for (const auto& r : runs) {
+      if (r.eval) {
+        for (const auto& [name, count] : r.eval->milestones) add(name);
+      }
+      if (r.firsts) {
+        for (const auto& row : *r.firsts) add(row.milestone);
+      }
+    }
+  }
+  return names;
+}
+
+std::string first_reached_text(const RunSummary& r, const std::string& name) {
+  if (!r.firsts) return "not recorded";
+  for (const auto& row : *r.firsts) {
+    if (row.milestone == name) return format_count(static_cast<double>(row.frames));
+  }
+  return "not reached";
+}
+
+std::string eval_reached_text(const RunSummary& r, const std::string& name) {
+  if (!r.eval) return "–";
+  for (const auto& [n, count] : r.eval->milestones) {
+    if (n == name) return std::to_string(count) + " of " + std::to_string(r.eval->episodes);
+  }
+  return "not counted";
+}
+
+// Per run: the training frames at which an episode first reached each milestone (milestones.csv)
+// and the final-evaluation episodes that reached it; "" when no run has milestones.
+std::string milestone_table(const ExperimentSpec& spec,
+                            const std::map<std::string, std::vector<RunSummary>>& by_setting) {
+  const auto names = milestone_names(by_setting);
+  if (names.empty()) return {};
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+  std::string md = "\nMilestones per run (the env's " + list +
+                   "): the training frames at which an episode first reached each (milestones.csv), and the "
+                   "final-evaluation episodes that reached it.\n\n| setting | seed |";
+  std::string rule = "|---|---|";
+  for (const auto& n : names) {
+    md.append(" first ").append(n).append(" (training) | ").append(n).append(" (final eval) |");
+    rule += "---|---|";
+  }
+  md += "\n" + rule + "\n";
+  for (const auto& s : spec.settings) {
+    for (const auto& r : by_setting.at(s.name)) {
+      md += "| " + s.name + " | " + std::to_string(r.seed) + " |";
+      for (const auto& n : names) md += " " + first_reached_text(r, n) + " | " + eval_reached_text(r, n) + " |";
+      md += "\n";
+    }
+  }
+  return md;
 }
 
 }  // namespace
@@ -178,6 +243,7 @@ void summarize_experiment(const ExperimentSpec& spec, const std::filesystem::pat
             (spec.threshold ? frames_text(r.threshold_frames) : std::string("–")) + " |\n";
     }
   }
+  md += milestone_table(spec, by_setting);
   write_text_file_atomic(out / "summary.csv", csv);
   write_text_file_atomic(out / "summary.md", md);
   if (!cv::imwrite((out / "curves.png").string(), render_chart(chart))) {

@@ -17,6 +17,7 @@ void put_episode(ByteWriter& w, const EpisodeRecord& e) {
   w.put(static_cast<std::int32_t>(e.length_steps));
   w.put(static_cast<std::uint8_t>(e.truncated ? 1 : 0));
   w.put(static_cast<std::int32_t>(e.cells_visited));
+  w.put(e.milestones);
   w.put(e.frames);
 }
 
@@ -28,6 +29,7 @@ EpisodeRecord get_episode(ByteReader& r) {
   e.length_steps = r.get<std::int32_t>();
   e.truncated = r.get<std::uint8_t>() != 0;
   e.cells_visited = r.get<std::int32_t>();
+  e.milestones = r.get<std::uint32_t>();
   e.frames = r.get<std::int64_t>();
   return e;
 }

@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "train_checkpoint.h"
@@ -64,6 +65,7 @@ struct TrainerParts {
   std::unique_ptr<Communicator> learner_ranks;
   int local_envs = 0;  // this rank's envs: config.num_envs / ranks
   nn::Architecture arch;
+  std::vector<std::string> milestone_names;  // the env's (EnvSpec::milestones, in bit order)
   // Counters, recent returns and the action and expert RNGs: what the checkpoint carries
   // besides the learner and the source.
   RunBook book;

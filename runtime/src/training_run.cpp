@@ -24,6 +24,12 @@ double busy_share(double busy_seconds, double interval_seconds) {
   return std::clamp(busy_seconds / interval_seconds, 0.0, 1.0);
 }
 
+// The milestone log of a run whose env declares milestones (the writer's only).
+std::optional<MilestoneLog> milestone_log(const TrainerParts& parts, bool writer) {
+  if (!writer || parts.milestone_names.empty()) return std::nullopt;
+  return std::optional<MilestoneLog>(std::in_place, parts.config.out_dir, parts.milestone_names, parts.book.update);
+}
+
 Cadence cadence_of(const TrainConfig& c) {
   const std::int64_t per_update = c.frames_per_update();
   return {.total_updates = (c.total_frames + per_update - 1) / per_update,
@@ -58,6 +64,7 @@ TrainingRun::TrainingRun(TrainerParts& parts, const std::atomic<bool>& stop, std
       inference_at_start_(parts.policy->seconds()),
       writer_(parts.writes_files()),
       log_(writer_ ? std::optional<TrainingLog>(std::in_place, parts.config.out_dir, parts.book.update) : std::nullopt),
+      milestones_(milestone_log(parts, writer_)),
       learner_(parts.rollouts, *parts.learner, *parts.channel, expert_feed(parts), start_),
       meter_{.last = start_, .actor_busy = actor_busy_at_start_},
       pushed_(parts.book.update),
@@ -99,6 +106,7 @@ void TrainingRun::loop() {
     ++m_.book.episodes;
     m_.book.recent_returns.push_back(e.episode_return);
     if (m_.book.recent_returns.size() > kReturnWindow) m_.book.recent_returns.pop_front();
+    if (milestones_ && e.milestones != 0) record_milestones(e);
     if (m_.hooks.on_episode) m_.hooks.on_episode(e);
   };
   auto wait_from = Clock::now();
@@ -123,6 +131,15 @@ void TrainingRun::loop() {
     between_rollouts_ = true;
   }
   waiting_ += seconds_since(wait_from);
+}
+
+// The episode ended while the rollout of update pushed_ + 1 was collected.
+void TrainingRun::record_milestones(const EpisodeRecord& e) {
+  for (const auto& row : milestones_->record(e.milestones, pushed_ + 1, e.frames, m_.book.episodes, e.episode_return)) {
+    std::printf("%sfirst %s at %s frames (update %lld, episode %lld, return %g)\n", tty_ ? "\n" : "",
+                row.milestone.c_str(), format_count(static_cast<double>(row.frames)).c_str(),
+                static_cast<long long>(row.update), static_cast<long long>(row.episodes), row.episode_return);
+  }
 }
 
 void TrainingRun::acquire_parameters(std::int64_t version) {
@@ -245,6 +262,7 @@ void TrainingRun::evaluate() {
   log_->write(EvalRow{m_.book.update, m_.book.frames, config_.eval_episodes, e.mean_return, e.median_return});
   std::printf("%seval at update %lld: mean %.3f median %.3f over %d episodes\n", tty_ ? "\n" : "",
               static_cast<long long>(m_.book.update), e.mean_return, e.median_return, config_.eval_episodes);
+  if (const std::string m = milestones_text(e); !m.empty()) std::printf("  milestones: %s\n", m.c_str());
 }
 
 void TrainingRun::checkpoint() {

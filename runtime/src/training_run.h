@@ -19,6 +19,7 @@
 
 #include "learner_thread.h"
 #include "trainer_parts.h"
+#include "xacktr/runtime/milestone_log.h"
 #include "xacktr/runtime/training_log.h"
 
 namespace xacktr::runtime::detail {
@@ -61,6 +62,7 @@ class TrainingRun {
   void periodic_work();
   void drain(std::int64_t target);
   void log_update();
+  void record_milestones(const EpisodeRecord& e);
   void report_health();
   void evaluate();
   void checkpoint();
@@ -81,8 +83,9 @@ class TrainingRun {
   const std::vector<double> actor_busy_at_start_;
   const double stepping_at_start_;
   const double inference_at_start_;
-  const bool writer_;               // rank 0: logs, prints, evaluates (TrainerParts::writes_files)
-  std::optional<TrainingLog> log_;  // the writer's only
+  const bool writer_;                       // rank 0: logs, prints, evaluates (TrainerParts::writes_files)
+  std::optional<TrainingLog> log_;          // the writer's only
+  std::optional<MilestoneLog> milestones_;  // the writer's only, when the env declares milestones
   LearnerThread learner_;
   HealthMeter meter_;
   std::int64_t pushed_ = 0;         // rollouts handed to the learner

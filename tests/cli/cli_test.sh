@@ -67,6 +67,16 @@ models=$(cd "$(dirname "$0")/../../models" && pwd)
 for model in "$models"/*/; do
   expect_rc 0 "shipped model $(basename "$model")" "$xacktr" eval "$model" --episodes 1 --seed 9001
 done
+# The cartridge's evaluations count its milestones (first key, door, jewel: any score takes one).
+expect_rc 0 "milestones of a cartridge evaluation" "$xacktr" eval "$models/montezuma-like-expert-acktr" --episodes 3 --seed 9001
+scored=$(grep -c '^episode [0-9]*: return [1-9]' "$work/out.txt")
+keys=$(sed -n 's/^milestones: key \([0-9]\), door [0-9], jewel [0-9] of 3 episodes$/\1/p' "$work/out.txt")
+if [ -n "$keys" ] && [ "$keys" -le "$scored" ] && { [ "$scored" -eq 0 ] || grep -q "^milestones: .*[1-9]" "$work/out.txt"; }; then
+  echo "ok: a cartridge evaluation counts key, door and jewel ($scored of 3 scored, $keys with a key)"
+  passes=$((passes + 1))
+else
+  echo "FAIL: the milestones of a cartridge evaluation"; cat "$work/out.txt"; failures=$((failures + 1))
+fi
 expect_rc 2 "export into the run folder" "$xacktr" export "$work/run" --out "$work/run"
 printf 'junk' >"$work/model/policy.xckpt"
 expect_rc 3 "damaged model" "$xacktr" eval "$work/model" --episodes 1
@@ -177,6 +187,21 @@ else
   failures=$((failures + 1))
 fi
 expect_rc 0 "experiment --summarize" "$xacktr" experiment "$work/grid" --summarize
+# On the cartridge, a run's final evaluation counts the milestones and the summary has their table.
+cat >"$work/cart-grid.json" <<'SPEC'
+{"name": "tiny cartridge grid", "seeds": [1],
+ "base": {"env": "cart:montezuma-like", "num_envs": 2, "total_frames": 320, "expert": ""},
+ "settings": [{"name": "acktr", "config": {}}], "eval": {"episodes": 2, "seed": 777}}
+SPEC
+expect_rc 0 "cartridge experiment" "$xacktr" experiment "$work/cart-grid.json" --out "$work/cart-grid"
+if grep -q '"name": "jewel"' "$work/cart-grid/acktr/seed-1/final_eval.json" &&
+  grep -q "^| acktr | 1 | .* | [0-2] of 2 |$" "$work/cart-grid/summary.md" &&
+  grep -q "first key (training) | key (final eval)" "$work/cart-grid/summary.md"; then
+  echo "ok: a cartridge run's final evaluation and summary count its milestones"; passes=$((passes + 1))
+else
+  echo "FAIL: milestones in a cartridge experiment"; cat "$work/cart-grid/summary.md" "$work/out.txt"
+  failures=$((failures + 1))
+fi
 printf '{"name": "x", "seeds": [1], "settings": [{"name": "a"}], "sedes": 1}\n' >"$work/bad-grid.json"
 expect_rc 3 "experiment spec with an unknown key" "$xacktr" experiment "$work/bad-grid.json" --out "$work/grid-bad"
 grep -q "bad-grid.json: the spec: unknown key 'sedes'" "$work/out.txt" ||

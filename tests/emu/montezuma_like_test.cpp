@@ -242,6 +242,7 @@ void play_route(std::uint64_t seed) {
   Pilot p(seed);
   start_room_to_key(p);
   if (::testing::Test::HasFatalFailure()) return;
+  EXPECT_EQ(reached_milestones(p.env()), 0b001U);  // the key (milestones_test: key, door, jewel)
   // Back up: ladder down, over the skull, ladder up, jump to the rope, climb, jump to the floor.
   ASSERT_TRUE(p.walk_to(128));
   ASSERT_TRUE(p.hold_until_mode("DOWN", kModeClimb));
@@ -269,6 +270,7 @@ void play_route(std::uint64_t seed) {
   ASSERT_TRUE(p.hold_until("LEFT", [&] { return p.room() == 0; }));
   EXPECT_EQ(p.get("score"), 400);
   EXPECT_EQ(p.get("inventory"), 0);
+  EXPECT_EQ(reached_milestones(p.env()), 0b011U);  // and the door
   // Room 0: wait by the first laser gate until the gates switch off, then run to the ladder.
   ASSERT_TRUE(p.walk_to(84));
   ASSERT_TRUE(p.hold_until(

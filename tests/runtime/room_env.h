@@ -1,6 +1,8 @@
 // A scripted Env with rooms for the visit-count tests: info("room") after raw step s is
 // rooms[s % rooms.size()] (rooms[0] right after reset); the episode ends after `episode_length`
 // steps. Frames are a pure function of (seed, step) so that observations differ between steps.
+// info("rooms_seen") has bit r set once room r (0..62) was entered this episode; the milestones
+// "room_6" and "room_7" are its bits 6 and 7.
 #pragma once
 
 #include <array>
@@ -20,7 +22,8 @@ class RoomEnv final : public emu::Env {
     spec_.name = "test:rooms";
     spec_.frame = {width, height, 3, emu::PixelLayout::kInterleaved};
     spec_.action_names = {"A0", "A1", "A2", "A3"};
-    spec_.info_names = {"step", "room"};
+    spec_.info_names = {"step", "room", "rooms_seen"};
+    spec_.milestones = {{"room_6", 2, std::int64_t{1} << 6}, {"room_7", 2, std::int64_t{1} << 7}};
     frame_.resize(spec_.frame.bytes());
     refresh();
   }
@@ -66,7 +69,12 @@ class RoomEnv final : public emu::Env {
 
  private:
   void refresh() {
-    info_ = {step_, rooms_[static_cast<std::size_t>(step_) % rooms_.size()]};
+    std::int64_t seen = 0;
+    for (int s = 0; s <= step_; ++s) {
+      const int room = rooms_[static_cast<std::size_t>(s) % rooms_.size()];
+      if (room >= 0 && room < 63) seen |= std::int64_t{1} << room;
+    }
+    info_ = {step_, rooms_[static_cast<std::size_t>(step_) % rooms_.size()], seen};
     for (std::size_t i = 0; i < frame_.size(); ++i) {
       frame_[i] = static_cast<std::uint8_t>((seed_ + 13U * static_cast<unsigned>(step_) + 7U * i) & 0xFFU);
     }
@@ -76,7 +84,7 @@ class RoomEnv final : public emu::Env {
   emu::EnvSpec spec_;
   std::uint64_t seed_ = 0;
   int step_ = 0;
-  std::array<std::int64_t, 2> info_{};
+  std::array<std::int64_t, 3> info_{};
   std::vector<std::uint8_t> frame_;
 };
 

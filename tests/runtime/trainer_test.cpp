@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <optional>
 
 #include "room_env.h"
 #include "trainer_fixtures.h"
@@ -18,6 +19,7 @@
 #include "xacktr/emu/wrapper.h"
 #include "xacktr/nn/losses.h"
 #include "xacktr/runtime/actor_pool.h"
+#include "xacktr/runtime/milestone_log.h"
 #include "xacktr/runtime/training_log.h"
 
 namespace xacktr::runtime {
@@ -120,7 +122,22 @@ void expect_same_episodes(const std::vector<EpisodeRecord>& a, const std::vector
     EXPECT_EQ(a[i].length_steps, b[i].length_steps);
     EXPECT_EQ(a[i].cells_visited, b[i].cells_visited);
     EXPECT_EQ(a[i].frames, b[i].frames);
+    EXPECT_EQ(a[i].milestones, b[i].milestones);
   }
+}
+
+// The first episode of `episodes` with milestone bit `m`, as milestones.csv must record it.
+std::optional<MilestoneRow> first_with(const std::vector<EpisodeRecord>& episodes, unsigned m, const char* name) {
+  for (std::size_t i = 0; i < episodes.size(); ++i) {
+    if ((episodes[i].milestones >> m & 1U) != 0) {
+      return MilestoneRow{.update = 0,
+                          .frames = episodes[i].frames,
+                          .episodes = static_cast<std::int64_t>(i) + 1,
+                          .milestone = name,
+                          .episode_return = episodes[i].episode_return};
+    }
+  }
+  return std::nullopt;
 }
 
 TEST(Trainer, EpisodesReportRoomsAndFramesAndResumeKeepsThemIdentical) {
@@ -142,6 +159,18 @@ TEST(Trainer, EpisodesReportRoomsAndFramesAndResumeKeepsThemIdentical) {
     auto& done = steps_done[static_cast<std::size_t>(e.env_index)];
     done += e.length_steps;
     EXPECT_EQ(e.frames, done * per_step) << "the run's frame counter at the episode's last step";
+    // Room r is entered at raw step 3r: room 6 by envs 1.. (L >= 18), room 7 by envs 2.. (L >= 21).
+    EXPECT_EQ(e.milestones, (raw_length >= 18 ? 1U : 0U) | (raw_length >= 21 ? 2U : 0U)) << e.env_index;
+  }
+  const auto firsts = read_milestones_csv(straight_config.out_dir / "milestones.csv");
+  ASSERT_EQ(firsts.size(), 2U);
+  for (unsigned m = 0; m < 2; ++m) {
+    auto expected = first_with(straight, m, m == 0 ? "room_6" : "room_7");
+    ASSERT_TRUE(expected.has_value());
+    expected->update = firsts[m].update;  // checked against the frames below
+    EXPECT_EQ(firsts[m], *expected);
+    EXPECT_EQ(firsts[m].update, (firsts[m].frames - 1) / (per_step * straight_config.rollout_steps) + 1)
+        << "the update whose rollout the episode ended in";
   }
 
   std::vector<EpisodeRecord> resumed;
@@ -157,6 +186,7 @@ TEST(Trainer, EpisodesReportRoomsAndFramesAndResumeKeepsThemIdentical) {
     (void)t.run();
   }
   expect_same_episodes(resumed, straight);
+  EXPECT_EQ(read_milestones_csv(first.out_dir / "milestones.csv"), firsts);
   std::filesystem::remove_all(straight_config.out_dir);
   std::filesystem::remove_all(first.out_dir);
 }

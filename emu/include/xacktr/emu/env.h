@@ -72,6 +72,16 @@ struct PlaceGrid {
   std::int64_t cell_units = 1;
 };
 
+// A goal a game marks in one of its info values (the cartridge's keys, doors and jewels): reached
+// when info()[info_index] has a bit of `mask` set. Declared only on info values that keep every
+// bit until the episode ends, so the info after an episode's last step says which it reached.
+struct Milestone {
+  std::string name;  // e.g. "key"
+  int info_index = 0;
+  std::int64_t mask = 0;
+};
+inline constexpr std::size_t kMaxMilestones = 32;
+
 struct EnvSpec {
   std::string name;                       // registry name, e.g. "maze:my-way-home"
   FrameSpec frame;                        // raw frame
@@ -82,6 +92,7 @@ struct EnvSpec {
   int max_episode_steps = 0;              // the core's own timeout in steps; 0 = none
   std::vector<MapPlace> room_map;         // the game's map of its rooms; empty when it has none
   std::optional<PlaceGrid> place_grid;    // the grid x and y index, when the env has one
+  std::vector<Milestone> milestones;      // at most kMaxMilestones; empty when the game marks none
 };
 
 struct StepResult {
@@ -135,6 +146,9 @@ class Env {
 [[nodiscard]] int info_index(const EnvSpec& spec, std::string_view name) noexcept;
 // The named info value; throws Error(kInvalidArgument) when the env has no such info.
 [[nodiscard]] std::int64_t info_value(const Env& env, std::string_view name);
+
+// Bit m set for each milestone m of env.spec().milestones that env's current info reaches.
+[[nodiscard]] std::uint32_t reached_milestones(const Env& env) noexcept;
 
 // Throws Error(kInvalidArgument) unless 0 <= action < number of actions.
 void check_action(const EnvSpec& spec, int action);

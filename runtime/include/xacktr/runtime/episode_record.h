@@ -14,6 +14,9 @@ struct EpisodeRecord {
   // Distinct rooms or maze cells the episode visited, its first observation included
   // (VisitCounter, visit_counter.h; 0 for an env with neither).
   int cells_visited = 0;
+  // Bit m: the episode reached milestone m of its env (EnvSpec::milestones, read after its last
+  // step; emu::reached_milestones).
+  std::uint32_t milestones = 0;
   // The run's frame counter when the episode ended: all envs' raw frames acted so far. Filled in
   // by an ExperienceSource; 0 from a bare ActorPool.
   std::int64_t frames = 0;

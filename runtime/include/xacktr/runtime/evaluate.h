@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "xacktr/emu/env.h"
@@ -31,7 +32,15 @@ struct EvalResult {
   std::vector<int> lengths;
   double mean_return = 0;
   double median_return = 0;
+  std::vector<std::string> milestone_names;  // the env's (EnvSpec::milestones), in bit order
+  std::vector<std::uint32_t> milestones;     // per episode: emu::reached_milestones at its end
+  // How many episodes reached milestone m.
+  [[nodiscard]] int episodes_reaching(std::size_t m) const noexcept;
 };
+
+// "key 14, door 3, jewel 9 of 20 episodes": how many episodes reached each milestone; "" for an
+// env without milestones.
+[[nodiscard]] std::string milestones_text(const EvalResult& result);
 
 // make_env(i) returns the preprocessed env for episode i (the same pipeline as training).
 [[nodiscard]] EvalResult evaluate_policy(const nn::Network& network,

@@ -78,6 +78,9 @@ struct FinalEvaluation {
   double mean_return = 0;
   double median_return = 0;
   std::vector<double> returns;
+  // Per milestone of the env (EnvSpec::milestones), the episodes that reached it; none for an env
+  // without milestones or a final_eval.json written before milestones were counted.
+  std::vector<std::pair<std::string, int>> milestones;
 };
 // Evaluates the run's checkpoint as the spec says and writes <run_dir>/final_eval.json.
 FinalEvaluation evaluate_finished_run(const ExperimentSpec& spec, const std::filesystem::path& run_dir);
