@@ -5,6 +5,7 @@ episode seeds of the same game.
 
     xacktr expert solve maze:my-way-home-very-sparse --episodes 66 --out expert.xexp
     PYTHONPATH=build/release-native/python /usr/bin/python3 examples/python/bc_torch.py expert.xexp
+    ... bc_torch.py cart.xexp --save bc.pt     # then ppo_torch.py --init bc.pt fine-tunes it
 """
 
 import argparse
@@ -14,7 +15,7 @@ import torch
 from torch import nn
 
 import xacktr
-from ppo_torch import Agent
+from ppo_torch import Agent, report_evaluation, save_agent
 
 
 def parse_args(argv=None):
@@ -27,6 +28,7 @@ def parse_args(argv=None):
     p.add_argument("--eval-seed", type=int, default=9001)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--torch-threads", type=int, default=1)
+    p.add_argument("--save", help="write the cloned network here (ppo_torch.py --init loads it)")
     return p.parse_args(argv)
 
 
@@ -52,24 +54,12 @@ def main(argv=None):
         losses.append(total / len(actions))
         print(f"epoch {epoch + 1}/{args.epochs}: loss {losses[-1]:.4f} over {len(actions)} steps", flush=True)
 
-    env = xacktr.make(ds.meta["env_id"], seed=args.eval_seed)
-    returns = []
-    for episode in range(args.eval_episodes):
-        o, _ = env.reset() if episode else env.reset(seed=args.eval_seed)
-        total, done = 0.0, False
-        while not done:
-            with torch.no_grad():
-                logits = agent(torch.tensor(o)[None])[0]
-            a = int(torch.distributions.Categorical(logits=logits).sample())
-            o, r, terminated, truncated, _ = env.step(a)
-            total += r
-            done = terminated or truncated
-        returns.append(total)
-    scored = sum(r > 0 for r in returns)
-    print(f"evaluation: {args.eval_episodes} episodes from seed {args.eval_seed}: mean return "
-          f"{np.mean(returns):.3f}, {scored} scored", flush=True)
-    return {"losses": losses, "eval_returns": returns}
-
+    if args.save:
+        save_agent(agent, args.save, ds.meta["env_id"], ds.meta["observation_shape"][0], ds.meta["num_actions"])
+    # The evaluation envs preprocess as the demonstrations were recorded.
+    returns, bits = report_evaluation(agent, ds.meta["env_id"], args.eval_episodes, args.eval_seed,
+                                      ds.meta["preprocess"])
+    return {"losses": losses, "eval_returns": returns, "eval_milestones": bits}
 
 if __name__ == "__main__":
     main()

@@ -31,6 +31,8 @@ void add_dataset(py::module_& m);
 // grayscale, max_pool, mask_hud, sticky_action_prob, noop_max, episodic_life,
 // max_episode_steps); ValueError naming an unknown key.
 [[nodiscard]] emu::PreprocessConfig preprocess_from_kwargs(const py::kwargs& kwargs);
+// The same keywords from a config (an explicit `mask` rectangle has no keyword and is left out).
+[[nodiscard]] py::dict preprocess_to_kwargs(const emu::PreprocessConfig& config);
 
 // A numpy array of `bytes` shaped like the env's observation ((k, H, W) planar, (H, W, C)
 // interleaved), with `batch` > 0 a leading batch axis. With an `owner` it is a read-only view that

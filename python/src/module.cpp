@@ -1,6 +1,8 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <functional>
+#include <vector>
 
 #include "bindings.h"
 #include "xacktr/core/error.h"
@@ -39,41 +41,62 @@ void translate_errors(py::module_& m) {
 
 }  // namespace
 
+namespace {
+
+// The keyword options of make / VectorEnv, one entry each: its PreprocessConfig field as a Python
+// object and back (cast errors become the caller's ValueError).
+struct PreprocessOption {
+  const char* name;
+  std::function<py::object(const emu::PreprocessConfig&)> get;
+  std::function<void(emu::PreprocessConfig&, const py::handle&)> set;
+};
+
+template <typename T, typename Field>
+PreprocessOption option(const char* name, Field emu::PreprocessConfig::*field) {
+  return {name, [field](const emu::PreprocessConfig& c) { return py::cast(static_cast<T>(c.*field)); },
+          [field](emu::PreprocessConfig& c, const py::handle& v) { c.*field = v.cast<T>(); }};
+}
+
+const std::vector<PreprocessOption>& preprocess_options() {
+  static const std::vector<PreprocessOption> options = {
+      option<int>("frame_skip", &emu::PreprocessConfig::frame_skip),
+      option<int>("width", &emu::PreprocessConfig::width),
+      option<int>("height", &emu::PreprocessConfig::height),
+      option<int>("frame_stack", &emu::PreprocessConfig::frame_stack),
+      option<bool>("grayscale", &emu::PreprocessConfig::grayscale),
+      option<bool>("max_pool", &emu::PreprocessConfig::max_pool),
+      option<bool>("mask_hud", &emu::PreprocessConfig::mask_hud),
+      option<double>("sticky_action_prob", &emu::PreprocessConfig::sticky_action_prob),
+      option<int>("noop_max", &emu::PreprocessConfig::noop_max),
+      option<bool>("episodic_life", &emu::PreprocessConfig::episodic_life),
+      option<int>("max_episode_steps", &emu::PreprocessConfig::max_episode_steps),
+  };
+  return options;
+}
+
+}  // namespace
+
 emu::PreprocessConfig preprocess_from_kwargs(const py::kwargs& kwargs) {
   emu::PreprocessConfig c;
+  const auto& options = preprocess_options();
   for (const auto& [key_handle, value] : kwargs) {
     const auto key = key_handle.cast<std::string>();
+    const auto it = std::find_if(options.begin(), options.end(), [&](const auto& o) { return key == o.name; });
+    if (it == options.end()) throw py::value_error("unknown preprocessing option '" + key + "'");
     try {
-      if (key == "frame_skip")
-        c.frame_skip = value.cast<int>();
-      else if (key == "width")
-        c.width = value.cast<int>();
-      else if (key == "height")
-        c.height = value.cast<int>();
-      else if (key == "frame_stack")
-        c.frame_stack = value.cast<int>();
-      else if (key == "grayscale")
-        c.grayscale = value.cast<bool>();
-      else if (key == "max_pool")
-        c.max_pool = value.cast<bool>();
-      else if (key == "mask_hud")
-        c.mask_hud = value.cast<bool>();
-      else if (key == "sticky_action_prob")
-        c.sticky_action_prob = value.cast<double>();
-      else if (key == "noop_max")
-        c.noop_max = value.cast<int>();
-      else if (key == "episodic_life")
-        c.episodic_life = value.cast<bool>();
-      else if (key == "max_episode_steps")
-        c.max_episode_steps = value.cast<int>();
-      else
-        throw py::value_error("unknown preprocessing option '" + key + "'");
+      it->set(c, value);
     } catch (const py::cast_error&) {
       throw py::value_error("preprocessing option '" + key +
                             "' has the wrong type: " + py::str(py::type::of(value)).cast<std::string>());
     }
   }
   return c;
+}
+
+py::dict preprocess_to_kwargs(const emu::PreprocessConfig& config) {
+  py::dict d;
+  for (const auto& o : preprocess_options()) d[o.name] = o.get(config);
+  return d;
 }
 
 py::tuple frame_shape(const emu::FrameSpec& f) {
@@ -93,17 +116,21 @@ py::dict batch_info(std::span<const int> env_ids, std::span<const runtime::Episo
   const auto n = static_cast<py::ssize_t>(env_ids.size());
   py::array_t<double> returns(n);
   py::array_t<std::int32_t> lengths(n);
+  py::array_t<std::uint32_t> milestones(n);
   std::fill_n(returns.mutable_data(), n, 0.0);
   std::fill_n(lengths.mutable_data(), n, 0);
+  std::fill_n(milestones.mutable_data(), n, 0U);
   for (const auto& e : episodes) {
     const auto row = std::find(env_ids.begin(), env_ids.end(), e.env_index) - env_ids.begin();
     returns.mutable_data()[row] = e.episode_return;
     lengths.mutable_data()[row] = e.length_steps;
+    milestones.mutable_data()[row] = e.milestones;
   }
   py::dict info;
   info["env_id"] = py::array_t<std::int32_t>(n, env_ids.data());
   info["episode_return"] = returns;
   info["episode_length"] = lengths;
+  info["episode_milestones"] = milestones;
   return info;
 }
 

@@ -61,6 +61,7 @@ class PyDataset {
     d["content_hash"] = m.content_hash;
     d["num_actions"] = m.num_actions;
     d["observation_shape"] = observation_shape();
+    d["preprocess"] = preprocess_to_kwargs(m.preprocess);  // make(**) / VectorEnv(**) keywords
     d["steps"] = data_.total_steps();
     d["trajectories"] = size();
     return d;

@@ -63,6 +63,11 @@ class PyEnv {
   [[nodiscard]] std::string id() const { return emu::innermost(*env_).spec().name; }
   [[nodiscard]] std::uint64_t content_hash() const { return env_->content_hash(); }
   [[nodiscard]] std::vector<std::string> info_names() const { return env_->spec().info_names; }
+  [[nodiscard]] std::vector<std::string> milestone_names() const {
+    std::vector<std::string> names;
+    for (const auto& m : env_->spec().milestones) names.push_back(m.name);
+    return names;
+  }
 
  private:
   [[nodiscard]] static py::array copy_of(const emu::FrameView& f) {
@@ -74,6 +79,14 @@ class PyEnv {
     const auto names = env_->spec().info_names;
     const auto values = env_->info();
     for (std::size_t k = 0; k < names.size() && k < values.size(); ++k) d[py::str(names[k])] = values[k];
+    if (!env_->spec().milestones.empty()) {
+      py::list reached;
+      const std::uint32_t bits = emu::reached_milestones(*env_);
+      for (std::size_t m = 0; m < env_->spec().milestones.size(); ++m) {
+        if (((bits >> m) & 1U) != 0) reached.append(env_->spec().milestones[m].name);
+      }
+      d["milestones"] = reached;
+    }
     return d;
   }
 
@@ -100,7 +113,8 @@ void add_env(py::module_& m) {
       .def_property_readonly("observation_shape", &PyEnv::observation_shape)
       .def_property_readonly("id", &PyEnv::id)
       .def_property_readonly("content_hash", &PyEnv::content_hash)
-      .def_property_readonly("info_names", &PyEnv::info_names);
+      .def_property_readonly("info_names", &PyEnv::info_names)
+      .def_property_readonly("milestone_names", &PyEnv::milestone_names);
 }
 
 }  // namespace xacktr::python

@@ -25,7 +25,8 @@ import numpy as np
 from . import _xacktr
 from ._xacktr import BadInputError, Error, env_ids
 
-__all__ = ["make", "VectorEnv", "ExpertDataset", "Policy", "Box", "Discrete", "BadInputError", "Error", "env_ids"]
+__all__ = ["make", "VectorEnv", "ExpertDataset", "Policy", "Box", "Discrete", "BadInputError", "Error", "env_ids",
+           "gymnasium_id"]
 
 try:  # Gymnasium is optional (not in Debian); when present its Space types are returned
     import gymnasium as _gym
@@ -114,6 +115,12 @@ class _Env(_gym.Env if _gym is not None else object):
     def info_names(self):
         return self._core.info_names
 
+    @property
+    def milestone_names(self):
+        """The game's milestones (the cartridge's key, door, jewel; none for the maze): info["milestones"]
+        lists those the episode has reached."""
+        return self._core.milestone_names
+
     def close(self) -> None:
         pass
 
@@ -131,8 +138,8 @@ class VectorEnv:
     step. step(actions) takes an integer array of num_envs actions and returns
     (observations, rewards, terminated, truncated, info) as numpy arrays; an env whose episode
     ended is reset at once (its observation is the next episode's first; info["episode_return"]
-    and info["episode_length"] hold the finished episode's, 0 elsewhere; info["env_id"] numbers
-    the rows).
+    and info["episode_length"] hold the finished episode's, 0 elsewhere, info["episode_milestones"]
+    its milestones as bits: bit m = milestone_names[m]; info["env_id"] numbers the rows).
 
     Observations are a read-only view, not a copy: valid through the next step() or reset(),
     overwritten by the one after. Copy them (obs.copy(), or into your own buffer) to keep them.
@@ -159,6 +166,7 @@ class VectorEnv:
         self.single_observation_space, self.single_action_space = _spaces(
             self._core.observation_shape, self._core.num_actions)
         self.observation_space = _spaces((self.batch_size, *self._core.observation_shape), 1)[0]
+        self.milestone_names = _xacktr.Env(env_id, 0, False, **preprocess).milestone_names
 
     def reset(self, *, seed: int | None = None, options=None):
         return self._core.reset(seed)
@@ -246,6 +254,13 @@ class Policy:
         return self._core.value(np.asarray(observations))
 
 
-if _gym is not None:  # pragma: no cover - depends on the machine
+def gymnasium_id(env_id: str) -> str:
+    """The id under which env_id is registered with Gymnasium (when it is importable):
+    "cart:montezuma-like" -> "xacktr/cart-montezuma-like-v0" (gymnasium.make reads a ':' in an id
+    as "import this module first", so the family separator becomes '-')."""
+    return "xacktr/" + env_id.replace(":", "-") + "-v0"
+
+
+if _gym is not None:
     for _id in env_ids():
-        _gym.register(id=f"xacktr/{_id}", entry_point=lambda _id=_id, **kw: make(_id, **kw))
+        _gym.register(id=gymnasium_id(_id), entry_point=lambda _id=_id, **kw: make(_id, **kw))

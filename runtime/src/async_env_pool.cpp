@@ -66,7 +66,8 @@ void AsyncEnvPool::step_env(const Job& job) {
                  .episode_index = s.episodes,
                  .episode_return = s.episode_return,
                  .length_steps = s.episode_length,
-                 .truncated = r.truncated};
+                 .truncated = r.truncated,
+                 .milestones = emu::reached_milestones(*envs_[static_cast<std::size_t>(job.env)])};
     ++s.episodes;
     reset_env(job.env);
   } else {

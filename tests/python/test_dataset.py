@@ -34,6 +34,19 @@ def test_contents_match_expert_info_and_replay(dataset, tool):
         ds[2]
 
 
+def test_meta_gives_the_recording_preprocessing_as_make_keywords(dataset):
+    ds = xacktr.ExpertDataset(dataset)
+    pre = ds.meta["preprocess"]
+    assert pre["frame_skip"] == 4 and pre["frame_stack"] == 4 and (pre["width"], pre["height"]) == (84, 84)
+    assert isinstance(pre["grayscale"], bool) and isinstance(pre["sticky_action_prob"], float)
+    # make and VectorEnv take them as they are, and give the dataset's observation shape.
+    obs, _ = xacktr.make(ds.meta["env_id"], **pre).reset(seed=0)
+    assert obs.shape == ds[0]["observations"].shape[1:] == tuple(ds.meta["observation_shape"])
+    obs, _ = xacktr.VectorEnv(ds.meta["env_id"], 2, **pre).reset()
+    assert obs.shape[1:] == tuple(ds.meta["observation_shape"])
+    assert xacktr.ExpertDataset(dataset).meta["preprocess"] == pre
+
+
 def test_a_damaged_file_is_the_librarys_error(work, dataset):
     damaged = work / "damaged.xexp"
     data = bytearray(dataset.read_bytes())

@@ -30,7 +30,8 @@ def test_batches_have_the_documented_shapes_and_types():
     obs, rewards, terminated, truncated, info = envs.step(np.zeros(3, np.int64))
     assert rewards.shape == (3,) and rewards.dtype == np.float32
     assert terminated.dtype == np.bool_ and truncated.dtype == np.bool_
-    assert set(info) == {"env_id", "episode_return", "episode_length"}
+    assert set(info) == {"env_id", "episode_return", "episode_length", "episode_milestones"}
+    assert info["episode_milestones"].dtype == np.uint32 and envs.milestone_names == []  # the maze has none
 
 
 def test_results_do_not_depend_on_the_thread_count():
