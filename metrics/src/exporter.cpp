@@ -24,31 +24,17 @@ namespace {
 struct DdsWriters {
   DdsWriters(std::uint32_t domain_id, std::int32_t episode_history)
       : participant(static_cast<dds_domainid_t>(domain_id)),
-        progress_topic(participant, xacktr_TrainingProgress_desc, detail::kProgressTopic, topic_qos(false, 1)),
-        episode_topic(participant, xacktr_EpisodeEnd_desc, detail::kEpisodeTopic, topic_qos(true, episode_history)),
-        health_topic(participant, xacktr_RuntimeHealth_desc, detail::kHealthTopic, topic_qos(false, 1)),
-        progress(participant, progress_topic, topic_qos(false, 1)),
-        episodes(participant, episode_topic, topic_qos(true, episode_history)),
-        health(participant, health_topic, topic_qos(false, 1)) {}
+        topics(detail::make_endpoints<dds::Writer>(
+            participant, [&](bool event, bool /*for_topic*/) { return event ? episode_history : 1; })) {}
 
-  static dds::Qos topic_qos(bool event, std::int32_t depth) {
-    dds::Qos qos;
-    if (event) {
-      detail::event_qos(qos, depth);
-    } else {
-      detail::periodic_qos(qos, depth);
-    }
-    return qos;
+  template <Topic T>
+  const auto& writer() const {
+    return std::get<static_cast<std::size_t>(T)>(topics).endpoint;
   }
 
   // Declared parent first: members are destroyed in reverse order, children before parent.
   dds::Participant participant;
-  dds::Topic progress_topic;
-  dds::Topic episode_topic;
-  dds::Topic health_topic;
-  dds::Writer<xacktr_TrainingProgress> progress;
-  dds::Writer<xacktr_EpisodeEnd> episodes;
-  dds::Writer<xacktr_RuntimeHealth> health;
+  detail::Endpoints<dds::Writer> topics;
 };
 
 }  // namespace
@@ -64,16 +50,16 @@ struct Exporter::Impl {
       if (const auto* p = std::get_if<ProgressSample>(&item)) {
         xacktr_TrainingProgress s{};
         detail::to_dds(options.run_id, *p, s);
-        rc = dds->progress.write(s);
+        rc = dds->writer<Topic::kProgress>().write(s);
       } else if (const auto* e = std::get_if<EpisodeEndSample>(&item)) {
         xacktr_EpisodeEnd s{};
         detail::to_dds(options.run_id, *e, s);
-        rc = dds->episodes.write(s);
+        rc = dds->writer<Topic::kEpisodeEnd>().write(s);
       } else {
         auto& h = std::get<HealthSample>(item);
         h.metrics_published = published.load(std::memory_order_relaxed);
         h.metrics_dropped = dropped.load(std::memory_order_relaxed);
-        rc = dds->health.write(health_buffer.fill(options.run_id, h));
+        rc = dds->writer<Topic::kHealth>().write(health_buffer.fill(options.run_id, h));
       }
       if (rc == DDS_RETCODE_OK) {
         // Relaxed: a statistic; readers need no ordering with the write.
@@ -150,10 +136,8 @@ bool Exporter::wait_for_readers(std::chrono::milliseconds timeout, std::uint32_t
   if (!impl_->dds) return false;
   const auto& d = *impl_->dds;
   return detail::wait_for_match(
-      d.participant, {&d.progress, &d.episodes, &d.health}, DDS_PUBLICATION_MATCHED_STATUS, timeout, [&] {
-        return d.progress.matched_readers() >= readers && d.episodes.matched_readers() >= readers &&
-               d.health.matched_readers() >= readers;
-      });
+      d.participant, detail::endpoint_entities(d.topics), DDS_PUBLICATION_MATCHED_STATUS, timeout,
+      [&] { return detail::all_endpoints(d.topics, [&](const auto& w) { return w.matched_readers() >= readers; }); });
 }
 
 void Exporter::stop() noexcept {

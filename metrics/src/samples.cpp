@@ -11,11 +11,11 @@ namespace xacktr::metrics {
 std::string_view topic_dds_name(Topic topic) noexcept {
   switch (topic) {
     case Topic::kProgress:
-      return detail::kProgressTopic;
+      return detail::TopicRow<Topic::kProgress>::kName;
     case Topic::kEpisodeEnd:
-      return detail::kEpisodeTopic;
+      return detail::TopicRow<Topic::kEpisodeEnd>::kName;
     case Topic::kHealth:
-      return detail::kHealthTopic;
+      return detail::TopicRow<Topic::kHealth>::kName;
   }
   return "?";
 }
@@ -32,7 +32,7 @@ void check_domain_id(std::uint32_t domain_id) {
   if (domain_id > 230) throw_invalid_argument("metrics: DDS domain id " + std::to_string(domain_id) + " is above 230");
 }
 
-bool wait_for_match(const dds::Participant& participant, std::initializer_list<const dds::Entity*> endpoints,
+bool wait_for_match(const dds::Participant& participant, std::span<const dds::Entity* const> endpoints,
                     std::uint32_t status, std::chrono::milliseconds timeout, const std::function<bool()>& done) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   dds::WaitSet waitset(participant);

@@ -10,39 +10,25 @@
 
 namespace xacktr::metrics {
 
-namespace {
-
-dds::Qos reader_qos(bool event, std::int32_t depth) {
-  dds::Qos qos;
-  if (event) {
-    detail::event_qos(qos, depth);
-  } else {
-    detail::periodic_qos(qos, depth);
-  }
-  return qos;
-}
-
-}  // namespace
-
 struct Subscriber::Impl {
   // Same reliability and durability as the writers (topics.h); the readers keep a deeper history
   // than the writers so that nothing is overwritten between two takes.
   explicit Impl(const SubscriberOptions& o)
       : options(o),
         participant(static_cast<dds_domainid_t>(o.domain_id)),
-        progress_topic(participant, xacktr_TrainingProgress_desc, detail::kProgressTopic, reader_qos(false, 1)),
-        episode_topic(participant, xacktr_EpisodeEnd_desc, detail::kEpisodeTopic, reader_qos(true, o.episode_history)),
-        health_topic(participant, xacktr_RuntimeHealth_desc, detail::kHealthTopic, reader_qos(false, 1)),
-        progress(participant, progress_topic, reader_qos(false, o.progress_history)),
-        episodes(participant, episode_topic, reader_qos(true, o.episode_history)),
-        health(participant, health_topic, reader_qos(false, o.progress_history)),
-        progress_ready(progress, DDS_ANY_STATE),
-        episodes_ready(episodes, DDS_ANY_STATE),
-        health_ready(health, DDS_ANY_STATE),
+        topics(detail::make_endpoints<dds::Reader>(participant,
+                                                   [&](bool event, bool for_topic) {
+                                                     if (event) return o.episode_history;
+                                                     return for_topic ? 1 : o.progress_history;
+                                                   })),
+        ready(std::apply(
+            [](const auto&... t) {
+              return std::array<dds::ReadCondition, detail::kTopicCount>{
+                  dds::ReadCondition(t.endpoint, DDS_ANY_STATE)...};
+            },
+            topics)),
         waitset(participant) {
-    waitset.attach(progress_ready, 0);
-    waitset.attach(episodes_ready, 1);
-    waitset.attach(health_ready, 2);
+    for (std::size_t i = 0; i < ready.size(); ++i) waitset.attach(ready[i], static_cast<dds_attach_t>(i));
   }
 
   [[nodiscard]] bool wanted(const char* run_id) const {
@@ -61,18 +47,16 @@ struct Subscriber::Impl {
     return added;
   }
 
+  // Every topic's new samples, in topic order.
+  std::size_t take_all(std::vector<ReceivedSample>& out) {
+    return std::apply([&](const auto&... t) { return (take(t.endpoint, out) + ...); }, topics);
+  }
+
   SubscriberOptions options;
   // Parent first: destroyed last.
   dds::Participant participant;
-  dds::Topic progress_topic;
-  dds::Topic episode_topic;
-  dds::Topic health_topic;
-  dds::Reader<xacktr_TrainingProgress> progress;
-  dds::Reader<xacktr_EpisodeEnd> episodes;
-  dds::Reader<xacktr_RuntimeHealth> health;
-  dds::ReadCondition progress_ready;
-  dds::ReadCondition episodes_ready;
-  dds::ReadCondition health_ready;
+  detail::Endpoints<dds::Reader> topics;
+  std::array<dds::ReadCondition, detail::kTopicCount> ready;  // element i: topic i has samples
   dds::WaitSet waitset;
 };
 
@@ -87,21 +71,16 @@ Subscriber::Subscriber(const SubscriberOptions& options) {
 Subscriber::~Subscriber() = default;
 
 std::size_t Subscriber::wait_take(std::chrono::milliseconds timeout, std::vector<ReceivedSample>& out) {
-  dds_attach_t triggered[3];
+  dds_attach_t triggered[detail::kTopicCount];
   if (impl_->waitset.wait(timeout, triggered) == 0) return 0;
-  std::size_t added = impl_->take(impl_->progress, out);
-  added += impl_->take(impl_->episodes, out);
-  added += impl_->take(impl_->health, out);
-  return added;
+  return impl_->take_all(out);
 }
 
 bool Subscriber::wait_for_writers(std::chrono::milliseconds timeout, std::uint32_t writers) const {
   const auto& d = *impl_;
   return detail::wait_for_match(
-      d.participant, {&d.progress, &d.episodes, &d.health}, DDS_SUBSCRIPTION_MATCHED_STATUS, timeout, [&] {
-        return d.progress.matched_writers() >= writers && d.episodes.matched_writers() >= writers &&
-               d.health.matched_writers() >= writers;
-      });
+      d.participant, detail::endpoint_entities(d.topics), DDS_SUBSCRIPTION_MATCHED_STATUS, timeout,
+      [&] { return detail::all_endpoints(d.topics, [&](const auto& r) { return r.matched_writers() >= writers; }); });
 }
 
 }  // namespace xacktr::metrics
