@@ -13,6 +13,7 @@
 #include "frames_option.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/log.h"
+#include "xacktr/emu/registry.h"
 #include "xacktr/kfac/preconditioner.h"
 #include "xacktr/metrics/exporter.h"
 #include "xacktr/nn/build_info.h"
@@ -221,12 +222,14 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
       sample.ranks = h.ranks;
       (void)ex->publish(std::move(sample));
     };
-    hooks.on_episode = [ex](const runtime::EpisodeRecord& e) {
+    hooks.on_episode = [ex,
+                        milestones = emu::make_env(config.env)->spec().milestones](const runtime::EpisodeRecord& e) {
       (void)ex->publish(metrics::EpisodeEndSample{.env_id = static_cast<std::uint32_t>(e.env_index),
                                                   .frames = static_cast<std::uint64_t>(e.frames),
                                                   .episode_return = e.episode_return,
                                                   .length_steps = static_cast<std::uint32_t>(e.length_steps),
-                                                  .cells_visited = static_cast<std::uint32_t>(e.cells_visited)});
+                                                  .cells_visited = static_cast<std::uint32_t>(e.cells_visited),
+                                                  .milestones = emu::milestone_list(milestones, e.milestones)});
     };
   }
   hooks.ranks = std::move(world);

@@ -30,6 +30,16 @@ std::uint32_t reached_milestones(const Env& env) noexcept {
   return bits;
 }
 
+std::string milestone_list(std::span<const Milestone> milestones, std::uint32_t bits) {
+  std::string list;
+  for (std::size_t m = 0; m < milestones.size() && m < kMaxMilestones; ++m) {
+    if (((bits >> m) & 1U) == 0) continue;
+    if (!list.empty()) list += ',';
+    list += milestones[m].name;
+  }
+  return list;
+}
+
 void check_action(const EnvSpec& spec, int action) {
   if (action < 0 || static_cast<std::size_t>(action) >= spec.action_names.size()) {
     throw_invalid_argument(spec.name + ": action " + std::to_string(action) + " out of range (0.." +

@@ -78,7 +78,8 @@ constexpr const char* kColumns[] = {"topic",
                                     "mean_parameter_lag",
                                     "metrics_published",
                                     "metrics_dropped",
-                                    "ranks"};
+                                    "ranks",
+                                    "milestones"};
 constexpr std::size_t kColumnCount = std::size(kColumns);
 
 std::size_t column(std::string_view name) {
@@ -165,6 +166,7 @@ std::string csv_row(const ReceivedSample& sample) {
           set("episode_return", number(d.episode_return));
           set("length_steps", number(d.length_steps));
           set("cells_visited", number(d.cells_visited));
+          set("milestones", csv_field(d.milestones));
         } else {
           set("update", number(d.update));
           set("rings", csv_field(rings_cell(d)));
@@ -249,11 +251,12 @@ std::string WatchState::render(bool ansi) const {
         static_cast<unsigned long long>(h.metrics_dropped));
   }
   line("%srecent episode ends%s", bold, plain);
-  line("%-24s %6s %12s %10s %8s %6s", "run", "env", "frames", "return", "length", "cells");
+  line("%-24s %6s %12s %10s %8s %6s  %s", "run", "env", "frames", "return", "length", "cells", "milestones");
   for (auto it = recent_.rbegin(); it != recent_.rend(); ++it) {
     const auto& e = std::get<EpisodeEndSample>(it->data);
-    line("%-24.24s %6u %12llu %10.2f %8u %6u", it->run_id.c_str(), e.env_id, static_cast<unsigned long long>(e.frames),
-         e.episode_return, e.length_steps, e.cells_visited);
+    line("%-24.24s %6u %12llu %10.2f %8u %6u  %s", it->run_id.c_str(), e.env_id,
+         static_cast<unsigned long long>(e.frames), e.episode_return, e.length_steps, e.cells_visited,
+         e.milestones.c_str());
   }
   return s;
 }

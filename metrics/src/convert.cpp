@@ -55,6 +55,7 @@ void to_dds(std::string_view run_id, const ProgressSample& in, xacktr_TrainingPr
 void to_dds(std::string_view run_id, const EpisodeEndSample& in, xacktr_EpisodeEnd& out) noexcept {
   copy_bounded(out.run_id, run_id);
   copy_episode_fields(out, in);
+  copy_bounded(out.milestones, in.milestones);
 }
 
 const xacktr_RuntimeHealth& HealthBuffer::fill(std::string_view run_id, const HealthSample& in) {
@@ -91,6 +92,7 @@ ProgressSample from_dds(const xacktr_TrainingProgress& in) {
 EpisodeEndSample from_dds(const xacktr_EpisodeEnd& in) {
   EpisodeEndSample out;
   copy_episode_fields(out, in);
+  out.milestones = from_bounded(in.milestones);
   return out;
 }
 

@@ -26,7 +26,7 @@ TEST_F(ConsumersTest, CsvHeaderAndRowsHaveTheDocumentedColumns) {
             "topic,run_id,source_timestamp_ns,update,frames,frames_per_second,episodes,mean_return,median_return,"
             "policy_loss,value_loss,entropy,expert_loss,step_scale,learning_rate,elapsed_seconds,env_id,"
             "episode_return,length_steps,cells_visited,rings,threads,parameter_version,max_parameter_lag,"
-            "mean_parameter_lag,metrics_published,metrics_dropped,ranks");
+            "mean_parameter_lag,metrics_published,metrics_dropped,ranks,milestones");
   ProgressSample p;
   p.update = 7;
   p.frames = 56000;
@@ -44,9 +44,9 @@ TEST_F(ConsumersTest, CsvHeaderAndRowsHaveTheDocumentedColumns) {
   EXPECT_EQ(
       csv_row({"run-a", 1700000000123456789, p}),
       "TrainingProgress,run-a,1700000000123456789,7,56000,1234.5,12,-20.25,-21,0.1,0.5,1.75,0.03125,1,0.00025,42.5,"
-      ",,,,,,,,,,,");
-  EXPECT_EQ(csv_row({"run-a", 5, EpisodeEndSample{3, 900, 2.5, 210, 17}}),
-            "EpisodeEnd,run-a,5,,900,,,,,,,,,,,,3,2.5,210,17,,,,,,,,");
+      ",,,,,,,,,,,,");
+  EXPECT_EQ(csv_row({"run-a", 5, EpisodeEndSample{3, 900, 2.5, 210, 17, "key,jewel"}}),
+            "EpisodeEnd,run-a,5,,900,,,,,,,,,,,,3,2.5,210,17,,,,,,,,,\"key,jewel\"");
   HealthSample h;
   h.update = 9;
   h.rings = {{"rollouts", 3, 64}, {"frames", 0, 8}};
@@ -59,7 +59,7 @@ TEST_F(ConsumersTest, CsvHeaderAndRowsHaveTheDocumentedColumns) {
   h.ranks = 2;
   EXPECT_EQ(
       csv_row({"run-b", 6, h}),
-      "RuntimeHealth,run-b,6,9,,,,,,,,,,,,,,,,,rollouts=3/64;frames=0/8,learner=0.5;actor-0=0.25,9,2,0.75,100,4,2");
+      "RuntimeHealth,run-b,6,9,,,,,,,,,,,,,,,,,rollouts=3/64;frames=0/8,learner=0.5;actor-0=0.25,9,2,0.75,100,4,2,");
 }
 
 TEST_F(ConsumersTest, CsvQuotesFieldsWithSeparatorsAndQuotes) {
@@ -68,7 +68,7 @@ TEST_F(ConsumersTest, CsvQuotesFieldsWithSeparatorsAndQuotes) {
   h.threads = {{"say \"hi\"", 1.0F}};
   const std::string row = csv_row({"run,with\"quote", 1, h});
   const auto fields = testing::parse_csv_line(row);
-  ASSERT_EQ(fields.size(), 28U);
+  ASSERT_EQ(fields.size(), 29U);
   EXPECT_EQ(fields[1], "run,with\"quote");
   EXPECT_EQ(fields[20], "a,b=1/2");
   EXPECT_EQ(fields[21], "say \"hi\"=1");

@@ -60,6 +60,8 @@ inline std::vector<EpisodeEndSample> expected_episodes() {
     e.episode_return = 1.5 * i - 0.125 + 1.0 / 3.0;
     e.length_steps = 200 + 13 * i;
     e.cells_visited = 40 + i;
+    // None, two, and the most the wire holds (63 bytes).
+    e.milestones = i == 4 ? std::string(63, 'k') : i % 2 == 1 ? "key,jewel" : "";
     v.push_back(e);
   }
   return v;

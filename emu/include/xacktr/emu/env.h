@@ -149,6 +149,8 @@ class Env {
 
 // Bit m set for each milestone m of env.spec().milestones that env's current info reaches.
 [[nodiscard]] std::uint32_t reached_milestones(const Env& env) noexcept;
+// The names of the milestones in `bits` (bit m: milestones[m]) joined by ',': "key,jewel"; "" for none.
+[[nodiscard]] std::string milestone_list(std::span<const Milestone> milestones, std::uint32_t bits);
 
 // Throws Error(kInvalidArgument) unless 0 <= action < number of actions.
 void check_action(const EnvSpec& spec, int action);

@@ -44,6 +44,9 @@ struct EpisodeEndSample {
   double episode_return = 0.0;
   std::uint32_t length_steps = 0;
   std::uint32_t cells_visited = 0;
+  // The env's milestones (EnvSpec::milestones) the episode reached, comma-separated: "key,jewel";
+  // "" for none (up to 63 bytes on the wire).
+  std::string milestones;
   friend bool operator==(const EpisodeEndSample&, const EpisodeEndSample&) = default;
 };
 
