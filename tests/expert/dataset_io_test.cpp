@@ -5,6 +5,7 @@
 #include <string>
 
 #include "expert_fixtures.h"
+#include "testdata.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
 #include "xacktr/core/format_header.h"
@@ -16,13 +17,6 @@ namespace {
 
 using testing::fake_meta;
 using testing::record_fake;
-
-std::filesystem::path temp_dir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("xacktr_expert_" + name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
 
 ExpertDataset small_dataset() { return record_fake(fake_meta(), 3, {20, 7, 60}); }
 
@@ -54,7 +48,7 @@ TEST(ExpertDatasetIo, EncodeDecodeRoundTripIsExact) {
 }
 
 TEST(ExpertDatasetIo, FileAndFolderRoundTrip) {
-  const auto dir = temp_dir("folder");
+  const auto dir = testing::fresh_temp_dir("expert_folder");
   const ExpertDataset d = small_dataset();
   write_dataset(dir / "a.xexp", d);
   EXPECT_TRUE(read_dataset(dir / "a.xexp") == d);
@@ -96,7 +90,7 @@ TEST(ExpertDatasetIo, FlippedBytesAndTrailingGarbageAreRejected) {
 }
 
 TEST(ExpertDatasetIo, WrongEnvOrContentHashIsRejected) {
-  const auto dir = temp_dir("expect");
+  const auto dir = testing::fresh_temp_dir("expert_expect");
   const ExpertDataset d = small_dataset();
   write_dataset(dir / "d.xexp", d);
   DatasetExpectation wrong_hash;

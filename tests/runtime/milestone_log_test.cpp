@@ -2,9 +2,9 @@
 // drops the rows above its checkpoint's update and keeps the others as reached; damaged files are
 // rejected naming file and line.
 #include "xacktr/runtime/milestone_log.h"
+#include "testdata.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
@@ -12,17 +12,10 @@
 namespace xacktr::runtime {
 namespace {
 
-std::filesystem::path temp_dir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("xacktr_" + name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
-
 const std::vector<std::string> kNames = {"key", "door", "jewel"};
 
 TEST(MilestoneLog, RecordsEachMilestoneOnceInBitOrder) {
-  const auto dir = temp_dir("milestones_once");
+  const auto dir = testing::fresh_temp_dir("milestones_once");
   MilestoneLog log(dir, kNames);
   EXPECT_EQ(log.reached(), 0U);
   EXPECT_TRUE(log.record(0, 1, 80, 1, 0).empty());
@@ -46,7 +39,7 @@ TEST(MilestoneLog, RecordsEachMilestoneOnceInBitOrder) {
 }
 
 TEST(MilestoneLog, AResumeDropsRowsAfterItsCheckpointAndKeepsTheRest) {
-  const auto dir = temp_dir("milestones_resume");
+  const auto dir = testing::fresh_temp_dir("milestones_resume");
   {
     MilestoneLog log(dir, kNames);
     (void)log.record(0b001, 3, 400, 7, 100);
@@ -65,7 +58,7 @@ TEST(MilestoneLog, AResumeDropsRowsAfterItsCheckpointAndKeepsTheRest) {
 }
 
 TEST(MilestoneLog, DamagedFilesAreRejectedNamingFileAndLine) {
-  const auto dir = temp_dir("milestones_damaged");
+  const auto dir = testing::fresh_temp_dir("milestones_damaged");
   const auto path = dir / "milestones.csv";
   EXPECT_TRUE(read_milestones_csv(path).empty()) << "no file: no rows";
   const auto expect_rejected = [&](const std::string& text, const std::string& where) {

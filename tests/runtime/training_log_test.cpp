@@ -1,25 +1,18 @@
 #include "xacktr/runtime/training_log.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstring>
 #include <fstream>
 
+#include "testdata.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
 #include "xacktr/runtime/plot.h"
 
 namespace xacktr::runtime {
 namespace {
-
-std::filesystem::path temp_dir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("xacktr_" + name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
-}
 
 TEST(TrainingLog, ProgressLineShowsBarCountsAndEta) {
   const ProgressRow row{.update = 120,
@@ -51,7 +44,7 @@ TEST(TrainingLog, ProgressLineShowsBarCountsAndEta) {
 }
 
 TEST(TrainingLog, RowsRoundTripAndAppendAcrossReopen) {
-  const auto dir = temp_dir("log");
+  const auto dir = testing::fresh_temp_dir("log");
   {
     TrainingLog log(dir);
     log.write(ProgressRow{.update = 1, .frames = 2560, .seconds = 1.5, .episodes = 0});
@@ -85,7 +78,7 @@ TEST(TrainingLog, RowsRoundTripAndAppendAcrossReopen) {
 // A resume from the checkpoint of update 3 drops the rows a killed run logged after it, so the
 // updates it trains again are not logged twice; a fresh run (0) starts both logs anew.
 TEST(TrainingLog, ReopeningDropsTheRowsAfterTheKeptUpdate) {
-  const auto dir = temp_dir("log-truncate");
+  const auto dir = testing::fresh_temp_dir("log-truncate");
   {
     TrainingLog log(dir);
     EXPECT_EQ(log.last_eval_update(), -1);
@@ -112,7 +105,7 @@ TEST(TrainingLog, ReopeningDropsTheRowsAfterTheKeptUpdate) {
 
 // Runs logged before the step scale got its name keep their header (a resume appends to it).
 TEST(TrainingLog, LogsWithTheOlderKlScaleHeaderStillRead) {
-  const auto dir = temp_dir("oldlog");
+  const auto dir = testing::fresh_temp_dir("oldlog");
   {
     std::ofstream out(dir / "progress.csv");
     out << "update,frames,seconds,fps,episodes,mean_return,median_return,policy_loss,value_loss,entropy,"
@@ -126,7 +119,7 @@ TEST(TrainingLog, LogsWithTheOlderKlScaleHeaderStillRead) {
 }
 
 TEST(TrainingLog, MalformedRowsNameFileAndLine) {
-  const auto dir = temp_dir("badlog");
+  const auto dir = testing::fresh_temp_dir("badlog");
   {
     std::ofstream out(dir / "progress.csv");
     out << progress_csv_header() << "\n1,2,3,4,5,6,7,8,9,10,11,12,13\n1,2,x,4,5,6,7,8,9,10,11,12,13\n";
@@ -163,7 +156,7 @@ TEST(Plot, NiceTicksCoverTheRangeWithRoundSteps) {
 // Rows of fewer than kMinEpisodesForCurve episodes are not drawn: such a run's picture is the
 // picture of a run without rows (same folder name, so the same title).
 TEST(Plot, TrainingCurvesStartAtTenEpisodes) {
-  const auto parent = temp_dir("plot-episodes");
+  const auto parent = testing::fresh_temp_dir("plot-episodes");
   const auto few = parent / "a" / "run";
   const auto none = parent / "b" / "run";
   {
@@ -187,7 +180,7 @@ TEST(Plot, TrainingCurvesStartAtTenEpisodes) {
 }
 
 TEST(Plot, RunPlotHasTheRightSizeAndDrawsTheCurves) {
-  const auto dir = temp_dir("plot");
+  const auto dir = testing::fresh_temp_dir("plot");
   {
     TrainingLog log(dir);
     for (int u = 1; u <= 50; ++u) {

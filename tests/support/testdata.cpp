@@ -1,5 +1,7 @@
 #include "testdata.h"
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <cstring>
 
@@ -17,6 +19,13 @@ std::optional<std::filesystem::path> find_testdata(const std::string& relative) 
   std::error_code ec;
   if (std::filesystem::is_regular_file(path, ec)) return path;
   return std::nullopt;
+}
+
+std::filesystem::path fresh_temp_dir(const std::string& name) {
+  auto dir = std::filesystem::temp_directory_path() / ("xacktr_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
 }
 
 bool running_in_ci() {

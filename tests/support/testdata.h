@@ -16,6 +16,9 @@ namespace xacktr::testing {
 // The project source folder (for content shipped in the repo, e.g. roms-free-levels/).
 [[nodiscard]] std::filesystem::path source_dir();
 
+// An empty folder <temp>/xacktr_<name>_<pid> (removed first if it exists), for one test's files.
+[[nodiscard]] std::filesystem::path fresh_temp_dir(const std::string& name);
+
 // True when running under CI (CI=true): absent test data is then a failure, not a skip.
 [[nodiscard]] bool running_in_ci();
 
