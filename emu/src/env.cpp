@@ -30,13 +30,17 @@ std::uint32_t reached_milestones(const Env& env) noexcept {
   return bits;
 }
 
+std::vector<std::string> milestone_names(std::span<const Milestone> milestones, std::uint32_t bits) {
+  std::vector<std::string> names;
+  for (std::size_t m = 0; m < milestones.size() && m < kMaxMilestones; ++m) {
+    if (((bits >> m) & 1U) != 0) names.push_back(milestones[m].name);
+  }
+  return names;
+}
+
 std::string milestone_list(std::span<const Milestone> milestones, std::uint32_t bits) {
   std::string list;
-  for (std::size_t m = 0; m < milestones.size() && m < kMaxMilestones; ++m) {
-    if (((bits >> m) & 1U) == 0) continue;
-    if (!list.empty()) list += ',';
-    list += milestones[m].name;
-  }
+  for (const auto& name : milestone_names(milestones, bits)) list += (list.empty() ? "" : ",") + name;
   return list;
 }
 

@@ -72,6 +72,9 @@ class PyAsyncVectorEnv {
   [[nodiscard]] int num_actions() const { return static_cast<int>(pool_->spec().action_names.size()); }
   [[nodiscard]] py::tuple observation_shape() const { return frame_shape(pool_->spec().frame); }
   [[nodiscard]] std::vector<std::string> action_meanings() const { return pool_->spec().action_names; }
+  [[nodiscard]] std::vector<std::string> milestone_names() const {
+    return emu::milestone_names(pool_->spec().milestones);
+  }
 
  private:
   void build(std::uint64_t seed) {
@@ -104,7 +107,8 @@ void add_async_vector_env(py::module_& m) {
       .def("recv", &PyAsyncVectorEnv::recv)
       .def("action_meanings", &PyAsyncVectorEnv::action_meanings)
       .def_property_readonly("num_actions", &PyAsyncVectorEnv::num_actions)
-      .def_property_readonly("observation_shape", &PyAsyncVectorEnv::observation_shape);
+      .def_property_readonly("observation_shape", &PyAsyncVectorEnv::observation_shape)
+      .def_property_readonly("milestone_names", &PyAsyncVectorEnv::milestone_names);
 }
 
 }  // namespace xacktr::python

@@ -64,9 +64,7 @@ class PyEnv {
   [[nodiscard]] std::uint64_t content_hash() const { return env_->content_hash(); }
   [[nodiscard]] std::vector<std::string> info_names() const { return env_->spec().info_names; }
   [[nodiscard]] std::vector<std::string> milestone_names() const {
-    std::vector<std::string> names;
-    for (const auto& m : env_->spec().milestones) names.push_back(m.name);
-    return names;
+    return emu::milestone_names(env_->spec().milestones);
   }
 
  private:
@@ -80,12 +78,7 @@ class PyEnv {
     const auto values = env_->info();
     for (std::size_t k = 0; k < names.size() && k < values.size(); ++k) d[py::str(names[k])] = values[k];
     if (!env_->spec().milestones.empty()) {
-      py::list reached;
-      const std::uint32_t bits = emu::reached_milestones(*env_);
-      for (std::size_t m = 0; m < env_->spec().milestones.size(); ++m) {
-        if (((bits >> m) & 1U) != 0) reached.append(env_->spec().milestones[m].name);
-      }
-      d["milestones"] = reached;
+      d["milestones"] = emu::milestone_names(env_->spec().milestones, emu::reached_milestones(*env_));
     }
     return d;
   }

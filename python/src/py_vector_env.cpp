@@ -66,6 +66,9 @@ class PyVectorEnv {
   [[nodiscard]] int num_actions() const { return static_cast<int>(pool_->spec().action_names.size()); }
   [[nodiscard]] py::tuple observation_shape() const { return frame_shape(pool_->spec().frame); }
   [[nodiscard]] std::vector<std::string> action_meanings() const { return pool_->spec().action_names; }
+  [[nodiscard]] std::vector<std::string> milestone_names() const {
+    return emu::milestone_names(pool_->spec().milestones);
+  }
 
  private:
   void build(std::uint64_t seed) {
@@ -141,7 +144,8 @@ void add_vector_env(py::module_& m) {
       .def("action_meanings", &PyVectorEnv::action_meanings)
       .def_property_readonly("num_envs", &PyVectorEnv::num_envs)
       .def_property_readonly("num_actions", &PyVectorEnv::num_actions)
-      .def_property_readonly("observation_shape", &PyVectorEnv::observation_shape);
+      .def_property_readonly("observation_shape", &PyVectorEnv::observation_shape)
+      .def_property_readonly("milestone_names", &PyVectorEnv::milestone_names);
 }
 
 }  // namespace xacktr::python

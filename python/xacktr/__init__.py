@@ -166,7 +166,7 @@ class VectorEnv:
         self.single_observation_space, self.single_action_space = _spaces(
             self._core.observation_shape, self._core.num_actions)
         self.observation_space = _spaces((self.batch_size, *self._core.observation_shape), 1)[0]
-        self.milestone_names = _xacktr.Env(env_id, 0, False, **preprocess).milestone_names
+        self.milestone_names = self._core.milestone_names
 
     def reset(self, *, seed: int | None = None, options=None):
         return self._core.reset(seed)

@@ -73,7 +73,7 @@ EvalResult evaluate_policy(const nn::Network& network, const std::function<std::
       }
     }
   }
-  for (const auto& m : envs.front()->spec().milestones) result.milestone_names.push_back(m.name);
+  result.milestone_names = emu::milestone_names(envs.front()->spec().milestones);
   for (const auto& env : envs) result.milestones.push_back(emu::reached_milestones(*env));
   const Summary s = summarize(result.returns);
   result.mean_return = s.mean;

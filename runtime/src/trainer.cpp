@@ -124,7 +124,7 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
     throw_invalid_argument("training needs a grayscale (stacked) observation");
   }
   m.arch = run_architecture(*probe, config_);
-  for (const auto& milestone : probe->spec().milestones) m.milestone_names.push_back(milestone.name);
+  m.milestone_names = emu::milestone_names(probe->spec().milestones);
   // A damaged or foreign checkpoint is refused before the envs, the dataset and the learner exist.
   std::vector<std::uint8_t> checkpoint;
   if (resume) {

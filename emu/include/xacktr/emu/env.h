@@ -149,7 +149,10 @@ class Env {
 
 // Bit m set for each milestone m of env.spec().milestones that env's current info reaches.
 [[nodiscard]] std::uint32_t reached_milestones(const Env& env) noexcept;
-// The names of the milestones in `bits` (bit m: milestones[m]) joined by ',': "key,jewel"; "" for none.
+// The names of the milestones in `bits` (bit m: milestones[m]), in order; all of them by default.
+[[nodiscard]] std::vector<std::string> milestone_names(std::span<const Milestone> milestones,
+                                                       std::uint32_t bits = ~std::uint32_t{0});
+// The same names joined by ',': "key,jewel"; "" for none.
 [[nodiscard]] std::string milestone_list(std::span<const Milestone> milestones, std::uint32_t bits);
 
 // Throws Error(kInvalidArgument) unless 0 <= action < number of actions.
