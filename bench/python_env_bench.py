@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Agent steps/s from Python, side by side in one run (docs/BENCHMARKS.md, "Python"):
-  cpp     bench/actor_pool_bench: the C++ ActorPool alone, N envs on M actor threads
-  vector  xacktr.VectorEnv(N envs, M threads).step with random actions (numpy in and out)
+  cpp     bench/actor_pool_bench: the C++ ActorPool alone, N envs stepped by M threads as the
+          VectorEnv steps them (the driving thread and M-1 actor threads)
+  cpp-M   the same with M actor threads and a driving thread that sleeps through each step (as
+          the trainer's inference thread does)
+  vector  xacktr.VectorEnv(N envs, num_threads=M).step with random actions (numpy in and out)
   loop    a plain Python loop over N xacktr.make envs (reset on episode end)
   subproc a subprocess vector env as Gymnasium's AsyncVectorEnv builds one: W worker processes
           (default one per env) each stepping its share of xacktr.make envs, actions and
@@ -89,9 +92,9 @@ def subproc_rate(env_id, n, workers, seconds):
     return rate
 
 
-def cpp_rate(tool, env_id, n, threads, seconds):
-    out = subprocess.run([tool, env_id, str(n), str(threads), str(seconds), "1"], check=True,
-                         capture_output=True, text=True).stdout
+def cpp_rate(tool, env_id, n, actor_threads, caller_steps, seconds):
+    out = subprocess.run([tool, env_id, str(n), str(actor_threads), str(seconds), "1", str(int(caller_steps))],
+                         check=True, capture_output=True, text=True).stdout
     return float(out.split("median")[1])
 
 
@@ -100,26 +103,28 @@ def main():
     p.add_argument("--tool", required=True, help="the actor_pool_bench program")
     p.add_argument("--env", default="maze:my-way-home-very-sparse")
     p.add_argument("--num-envs", type=int, default=32)
-    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--threads", type=int, default=2, help="threads stepping the envs (>= 2)")
     p.add_argument("--seconds", type=float, default=3.0)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--subprocess-workers", type=int, default=0, help="worker processes (0: one per env)")
     a = p.parse_args()
     workers = a.subprocess_workers or a.num_envs
-    rates = {"cpp": [], "vector": [], "loop": [], "subproc": []}
+    rates = {"cpp": [], f"cpp-{a.threads}": [], "vector": [], "loop": [], "subproc": []}
     for _ in range(a.repeats):
-        rates["cpp"].append(cpp_rate(a.tool, a.env, a.num_envs, a.threads, a.seconds))
+        rates["cpp"].append(cpp_rate(a.tool, a.env, a.num_envs, a.threads - 1, True, a.seconds))
+        rates[f"cpp-{a.threads}"].append(cpp_rate(a.tool, a.env, a.num_envs, a.threads, False, a.seconds))
         rates["vector"].append(vector_rate(a.env, a.num_envs, a.threads, a.seconds))
         rates["loop"].append(loop_rate(a.env, a.num_envs, a.seconds))
         rates["subproc"].append(subproc_rate(a.env, a.num_envs, workers, a.seconds))
     med = {k: statistics.median(v) for k, v in rates.items()}
-    print(f"{a.env}, {a.num_envs} envs, {a.threads} actor threads, {workers} subprocess workers, "
+    print(f"{a.env}, {a.num_envs} envs, {a.threads} stepping threads, {workers} subprocess workers, "
           f"{a.repeats} x {a.seconds} s each:")
     for k, v in rates.items():
         print(f"  {k:8s} median {med[k]:8.0f} agent steps/s   runs: {', '.join(f'{x:.0f}' for x in v)}")
     print(f"  VectorEnv / C++ ActorPool: {med['vector'] / med['cpp']:.3f}   "
           f"VectorEnv / Python loop of single envs: {med['vector'] / med['loop']:.2f}   "
           f"VectorEnv / subprocess vector env: {med['vector'] / med['subproc']:.2f}")
+    print(f"  C++ ActorPool, driving thread stepping / sleeping: {med['cpp'] / med[f'cpp-{a.threads}']:.3f}")
 
 
 if __name__ == "__main__":

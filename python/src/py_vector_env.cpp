@@ -1,5 +1,8 @@
-// xacktr._xacktr.VectorEnv: N envs stepped together by the runtime's ActorPool (its actor
-// threads, the GIL released), EnvPool-style: one call steps every env and returns numpy batches.
+// xacktr._xacktr.VectorEnv: N envs stepped together by the runtime's ActorPool (the GIL
+// released), EnvPool-style: one call steps every env and returns numpy batches. num_threads counts
+// the threads that step the envs, the calling one included (ActorPoolOptions::caller_steps): it
+// would only sleep through the step otherwise, and waking a sleeping thread per step costs more
+// than its share (docs/BENCHMARKS.md, "Python"). 0 or 1: the calling thread alone.
 //
 // Observation lifetime: step() has the actor threads write the new observations straight into
 // one of two buffers, alternately (reset() copies its observations into one), and returns a
@@ -74,8 +77,9 @@ class PyVectorEnv {
   void build(std::uint64_t seed) {
     auto envs = make_envs(id_, num_envs_, preprocess_);
     pool_.reset();  // joins the old actor threads first
-    pool_ = std::make_unique<runtime::ActorPool>(std::move(envs),
-                                                 runtime::ActorPoolOptions{.threads = threads_, .seed = seed});
+    pool_ = std::make_unique<runtime::ActorPool>(
+        std::move(envs),
+        runtime::ActorPoolOptions{.threads = std::max(threads_ - 1, 0), .seed = seed, .caller_steps = true});
     seed_ = seed;
     pristine_ = true;
     const std::size_t bytes = pool_->observation_bytes() * static_cast<std::size_t>(num_envs_);
@@ -126,7 +130,8 @@ class PyVectorEnv {
 }  // namespace
 
 void add_vector_env(py::module_& m) {
-  py::class_<PyVectorEnv>(m, "VectorEnv", "N envs stepped together on actor threads (docs/python.md)")
+  py::class_<PyVectorEnv>(m, "VectorEnv",
+                          "N envs stepped together by num_threads threads, the calling one included (docs/python.md)")
       .def(py::init<std::string, int, int, std::uint64_t, const py::kwargs&>(), py::arg("env_id"), py::arg("num_envs"),
            py::arg("num_threads") = 1, py::arg("seed") = 0)
       .def(

@@ -134,8 +134,8 @@ def make(env_id: str, seed: int = 0, raw: bool = False, **preprocess) -> _Env:
 
 
 class VectorEnv:
-    """num_envs envs stepped together by num_threads actor threads, the GIL released while they
-    step. step(actions) takes an integer array of num_envs actions and returns
+    """num_envs envs stepped together by num_threads threads, the calling one included (0 or 1:
+    the calling thread alone), the GIL released while they step. step(actions) takes an integer array of num_envs actions and returns
     (observations, rewards, terminated, truncated, info) as numpy arrays; an env whose episode
     ended is reset at once (its observation is the next episode's first; info["episode_return"]
     and info["episode_length"] hold the finished episode's, 0 elsewhere, info["episode_milestones"]
@@ -146,7 +146,8 @@ class VectorEnv:
 
     With batch_size < num_envs, the asynchronous mode (EnvPool's): send(actions, env_ids) queues
     actions for those envs and returns at once; recv() returns whichever batch_size envs finished
-    their step first (info["env_id"] says which), as copies; step(actions, env_ids) is send then
+    their step first (info["env_id"] says which), as copies; num_threads worker threads step
+    them (the calling thread returns at once, so it steps none); step(actions, env_ids) is send then
     recv; reset() starts new episodes everywhere and returns the first batch_size envs. Each env
     follows exactly the actions sent to it, so its trajectory does not depend on timing; only the
     grouping into batches does."""

@@ -45,15 +45,13 @@ ActorPool::ActorPool(std::vector<std::unique_ptr<emu::Env>> envs, ActorPoolOptio
   current_ = obs_;
   for (int i = 0; i < n; ++i) reset_env(i, obs_.data());
 
-  const int threads = std::min(options_.threads, n);
-  slice_begin_ = {0, n};  // zero threads: the driver steps everything as "thread" 0
-  if (threads > 0) {
-    slice_begin_.clear();
-    for (int t = 0; t <= threads; ++t) slice_begin_.push_back(n * t / threads);
-  }
-  for (int t = 0; t < std::max(threads, 1); ++t) busy_ns_.push_back(std::make_unique<std::atomic<std::int64_t>>(0));
+  const bool caller = options_.caller_steps && options_.threads > 0;
+  const int shares = std::max(std::min(options_.threads + (caller ? 1 : 0), n), 1);
+  first_actor_share_ = options_.threads == 0 || caller ? 1 : 0;
+  for (int t = 0; t <= shares; ++t) slice_begin_.push_back(n * t / shares);
+  for (int t = 0; t < shares; ++t) busy_ns_.push_back(std::make_unique<std::atomic<std::int64_t>>(0));
   start_ns_ = now_ns();
-  for (int t = 0; t < threads; ++t) threads_.emplace_back([this, t] { actor_main(t); });
+  for (int t = first_actor_share_; t < shares; ++t) threads_.emplace_back([this, t] { actor_main(t); });
 }
 
 ActorPool::~ActorPool() {
@@ -149,6 +147,7 @@ void ActorPool::step_into(std::span<const int> actions, std::uint8_t* target) {
     pending_.store(static_cast<int>(threads_.size()), std::memory_order_relaxed);
     generation_.fetch_add(1, std::memory_order_release);  // publishes actions and pending_
     generation_.notify_all();
+    if (first_actor_share_ == 1) step_slice(0, actions, target);
     int left = pending_.load(std::memory_order_acquire);
     while (left != 0) {
       pending_.wait(left, std::memory_order_acquire);

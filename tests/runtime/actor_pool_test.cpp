@@ -29,8 +29,8 @@ struct RunResult {
   std::vector<EpisodeRecord> episodes;
 };
 
-RunResult run(int threads, int envs, int steps) {
-  ActorPool pool(make_envs(envs), {.threads = threads, .seed = 42});
+RunResult run(int threads, int envs, int steps, bool caller_steps = false) {
+  ActorPool pool(make_envs(envs), {.threads = threads, .seed = 42, .caller_steps = caller_steps});
   Rng rng(3);
   std::vector<int> actions(static_cast<std::size_t>(envs));
   RunResult result;
@@ -59,6 +59,32 @@ TEST(ActorPool, ResultsAreIdenticalForEveryThreadCount) {
       EXPECT_EQ(r.episodes[i].episode_return, reference.episodes[i].episode_return);
     }
   }
+}
+
+// caller_steps: the driving thread steps share 0 and threads actor threads the rest; the
+// results stay those of any other split, and busy_seconds() has one entry per share.
+TEST(ActorPool, TheDrivingThreadStepsAShareWithCallerSteps) {
+  const RunResult reference = run(0, 7, 60);
+  for (int threads : {1, 2, 6, 9}) {
+    const RunResult r = run(threads, 7, 60, true);
+    EXPECT_EQ(r.hash, reference.hash) << threads;
+    ASSERT_EQ(r.episodes.size(), reference.episodes.size()) << threads;
+    for (std::size_t i = 0; i < r.episodes.size(); ++i) {
+      EXPECT_EQ(r.episodes[i].env_index, reference.episodes[i].env_index);
+      EXPECT_EQ(r.episodes[i].episode_return, reference.episodes[i].episode_return);
+    }
+  }
+  ActorPool pool(make_envs(5), {.threads = 2, .seed = 1, .caller_steps = true});
+  std::vector<int> actions(5, 1);
+  for (int s = 0; s < 20; ++s) pool.step(actions);
+  EXPECT_EQ(pool.threads(), 2);
+  const std::vector<double> busy = pool.busy_seconds();
+  ASSERT_EQ(busy.size(), 3U);
+  for (double b : busy) EXPECT_GT(b, 0.0);
+  ActorPool single(make_envs(1), {.threads = 3, .caller_steps = true});  // one env: one share
+  EXPECT_EQ(single.threads(), 0);
+  single.step(std::vector<int>{2});
+  EXPECT_EQ(single.busy_seconds().size(), 1U);
 }
 
 TEST(ActorPool, EpisodesEndResetAndAreCountedPerEnv) {

@@ -1,8 +1,9 @@
-// N environments stepped in lock-step by M actor threads, each owning a contiguous slice. The
-// observations of all envs land in one batch-major buffer that the inference side reads in
-// place (no copy): obs(i) is env i's current preprocessed observation. By default that buffer is
-// the pool's own; step(actions, target) makes the actor threads write the new observations
-// straight into a caller's buffer instead (e.g. slot t+1 of a rollout), so nothing is copied.
+// N environments stepped in lock-step by M actor threads (and, with caller_steps, the driving
+// thread too), each owning a contiguous slice. The observations of all envs land in one
+// batch-major buffer that the inference side reads in place (no copy): obs(i) is env i's current
+// preprocessed observation. By default that buffer is the pool's own; step(actions, target) makes
+// the stepping threads write the new observations straight into a caller's buffer instead (e.g.
+// slot t+1 of a rollout), so nothing is copied.
 //
 // Usage (one driving thread):
 //   ActorPool pool(std::move(envs), {.threads = 2, .seed = 7});   // resets every env
@@ -39,11 +40,15 @@ namespace xacktr::runtime {
 struct ActorPoolOptions {
   int threads = 1;         // actor threads; 0 = step on the driving thread
   std::uint64_t seed = 0;  // run seed
+  // The driving thread steps the first share of the envs itself instead of sleeping until the
+  // actor threads are done (threads + 1 shares). For a driver with nothing else to do during a
+  // step (a Python VectorEnv): one wake-up fewer per step, and no wake-up latency on its share.
+  bool caller_steps = false;
   // The run's index of this pool's env 0 (a data-parallel rank holds envs first..first+size-1):
   // reset seeds and EpisodeRecord::env_index use run indices; reset_fn gets the pool's own.
   int first_env_index = 0;
   // Optional: replaces env.reset(seed) at episode start (e.g. expert state resets). Called on the
-  // actor thread that owns the env; must be safe to call concurrently for different envs.
+  // thread that steps the env; must be safe to call concurrently for different envs.
   std::function<void(int env_index, emu::Env& env, std::uint64_t seed)> reset_fn;
 };
 
@@ -80,10 +85,11 @@ class ActorPool {
   // Episodes finished since the last call, in env order within each step.
   [[nodiscard]] std::vector<EpisodeRecord> take_finished_episodes();
 
-  // Fraction of wall time each actor thread spent stepping envs since construction (health).
+  // Fraction of wall time each stepping thread spent stepping envs since construction (health).
   [[nodiscard]] std::vector<double> busy_fractions() const;
-  // Seconds each actor thread spent stepping its envs (emulation + preprocessing + resets) since
-  // construction; with threads = 0, one entry: the driving thread's time inside step().
+  // Seconds each stepping thread spent stepping its envs (emulation + preprocessing + resets)
+  // since construction, one entry per share: the driving thread's first when it steps a share
+  // (threads = 0, or caller_steps), then the actor threads'.
   [[nodiscard]] std::vector<double> busy_seconds() const;
   // Actor threads (0 when the driving thread steps the envs itself).
   [[nodiscard]] int threads() const noexcept { return static_cast<int>(threads_.size()); }
@@ -130,7 +136,10 @@ class ActorPool {
   std::vector<EpisodeRecord> finished_scratch_;  // per env, valid where dones_[i]
   std::vector<EpisodeRecord> finished_;
 
-  std::vector<int> slice_begin_;  // thread t owns [slice_begin_[t], slice_begin_[t+1])
+  // Share t is [slice_begin_[t], slice_begin_[t+1]); the driving thread steps share 0 when it
+  // steps at all, actor threads the others (actor k: share first_actor_share_ + k).
+  std::vector<int> slice_begin_;
+  int first_actor_share_ = 0;
   std::vector<std::thread> threads_;
   std::span<const int> pending_actions_;    // written before generation_ release
   std::uint8_t* pending_target_ = nullptr;  // likewise
