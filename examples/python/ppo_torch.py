@@ -24,7 +24,7 @@ def parse_args(argv=None):
     p.add_argument("--env-id", default="maze:my-way-home-very-sparse")
     p.add_argument("--total-steps", type=int, default=2_000_000, help="agent steps over all envs")
     p.add_argument("--num-envs", type=int, default=8)
-    p.add_argument("--num-threads", type=int, default=1, help="actor threads of the VectorEnv")
+    p.add_argument("--num-threads", type=int, default=1, help="threads stepping the VectorEnv, the calling one included")
     p.add_argument("--num-steps", type=int, default=128, help="rollout length per env")
     p.add_argument("--lr", type=float, default=2.5e-4)
     p.add_argument("--gamma", type=float, default=0.99)

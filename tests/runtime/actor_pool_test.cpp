@@ -18,6 +18,7 @@ std::vector<std::unique_ptr<emu::Env>> make_envs(int n) {
   emu::PreprocessConfig config;
   config.width = 8;
   config.height = 6;
+  envs.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
     envs.push_back(emu::make_preprocessed(std::make_unique<testing::FakeEnv>(16, 12, 9 + 10 * i, 0), config));
   }
