@@ -10,7 +10,6 @@
 #include <thread>
 
 #include "commands.h"
-#include "frames_option.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/log.h"
 #include "xacktr/emu/registry.h"
@@ -27,21 +26,11 @@ namespace {
 
 struct TrainArgs {
   std::string config_file;
-  std::string env;
-  std::string expert;
-  std::string frames;
-  std::string out;
-  std::string mode;
-  std::string advantage;
-  std::string optimizer;
-  int envs = 0;
-  int actor_threads = -1;
-  std::uint64_t seed = 0;
-  bool seed_set = false;
   bool resume = false;
-  bool expert_resets = false;
-  bool clip_rewards = false;
-  int eval_interval = -1;
+  bool list_keys = false;
+  // The schema's flags as given, in order: {"num_envs=8", "--envs 8"} (the setting, and the flag
+  // for messages); applied before --set's.
+  std::vector<std::pair<std::string, std::string>> flag_settings;
   std::vector<std::string> settings;  // --set KEY=VALUE, applied after the other flags
   std::string plot;
   int dds_domain = 0;
@@ -82,7 +71,10 @@ void train_quietly(runtime::TrainConfig config, std::unique_ptr<runtime::Communi
 runtime::TrainConfig base_config(const TrainArgs& a) {
   if (!a.config_file.empty()) return runtime::load_train_config(a.config_file);
   if (!a.resume) return {};
-  const std::filesystem::path out = a.out.empty() ? runtime::TrainConfig{}.out_dir : std::filesystem::path(a.out);
+  std::filesystem::path out = runtime::TrainConfig{}.out_dir;  // --out's, if given (the last one)
+  for (const auto& [setting, flag] : a.flag_settings) {
+    if (setting.starts_with("out=")) out = setting.substr(4);
+  }
   const std::filesystem::path run_config = out / "config.json";
   if (!std::filesystem::exists(run_config)) return {};
   log_info("resuming with the run's configuration " + run_config.string() + " (flags override it)");
@@ -122,20 +114,9 @@ void run_train(const TrainArgs& a) {
 // then the flags.
 runtime::TrainConfig configured(const TrainArgs& a) {
   runtime::TrainConfig config = base_config(a);
-  if (!a.env.empty()) config.env = a.env;
-  if (!a.expert.empty()) config.expert_path = a.expert;
-  if (!a.frames.empty()) config.total_frames = parse_frames(a.frames);
-  if (!a.out.empty()) config.out_dir = a.out;
-  if (a.envs > 0) config.num_envs = a.envs;
-  if (a.actor_threads >= 0) config.actor_threads = a.actor_threads;
-  if (a.seed_set) config.seed = a.seed;
-  if (!a.advantage.empty()) config.expert_advantage = nn::parse_expert_advantage(a.advantage);
-  if (!a.optimizer.empty()) config.optimizer = runtime::parse_optimizer(a.optimizer);
-  if (a.mode == "pipelined") config.mode = runtime::TrainMode::kPipelined;
-  if (a.mode == "synchronous") config.mode = runtime::TrainMode::kSynchronous;
-  if (a.expert_resets) config.expert_state_resets = true;
-  if (a.clip_rewards) config.clip_rewards = true;
-  if (a.eval_interval >= 0) config.eval_interval_updates = a.eval_interval;
+  for (const auto& [setting, flag] : a.flag_settings) {
+    config = runtime::set_train_config_key(std::move(config), setting, flag);
+  }
   for (const std::string& s : a.settings) config = runtime::set_train_config_key(std::move(config), s);
   config.validate();
   return config;
@@ -267,6 +248,31 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
   }
 }
 
+// The schema's flags (`--envs 8` for num_envs, `--clip-rewards` for a boolean), each recorded
+// as a KEY=VALUE setting; values are checked with the config, as --set's are.
+void add_config_key_flags(CLI::App& cmd, const std::shared_ptr<TrainArgs>& a) {
+  for (const runtime::TrainConfigKeyInfo& k : runtime::train_config_schema()) {
+    if (k.flag.empty()) continue;
+    std::string help = k.doc;
+    if (!k.range.empty()) help += " (" + k.range + ")";
+    help += "; key " + k.path;
+    const std::string flag = "--" + k.flag;
+    if (k.is_switch) {
+      cmd.add_flag_callback(
+          flag, [a, path = k.path, flag] { a->flag_settings.emplace_back(path + "=true", flag); }, help);
+    } else {
+      const bool is_text = k.default_value.starts_with('"');
+      cmd.add_option_function<std::string>(
+             flag,
+             [a, key = k.path + "=", flag = flag + " "](const std::string& v) {
+               a->flag_settings.emplace_back(key + v, flag + v);
+             },
+             help)
+          ->type_name(is_text ? "TEXT" : "NUMBER");
+    }
+  }
+}
+
 }  // namespace
 
 void add_train_command(CLI::App& app) {
@@ -274,28 +280,10 @@ void add_train_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("train", "Train an agent with expert-augmented ACKTR");
   cmd->add_option("--config", a->config_file, "JSON config file (docs/training.md); flags override it")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--env", a->env, "Environment, e.g. maze:my-way-home-very-sparse");
-  cmd->add_option("--expert", a->expert, "Expert dataset (xacktr expert solve/record)")->check(CLI::ExistingPath);
-  cmd->add_option("--frames", a->frames, "Total raw frames, e.g. 5M, 200k or 1000000");
-  cmd->add_option("--out", a->out, "Run folder (logs, checkpoints)");
-  cmd->add_option("--envs", a->envs, "Number of environments (paper: 32)")->check(CLI::Range(1, 4096));
-  cmd->add_option("--actor-threads", a->actor_threads, "Emulator threads")->check(CLI::Range(0, 256));
-  cmd->add_option("--seed", a->seed, "Run seed (0..2^64-1)")
-      ->check(CLI::NonNegativeNumber)
-      ->each([a](const std::string&) { a->seed_set = true; });
-  cmd->add_option("--mode", a->mode, "synchronous (reproducible) or pipelined (faster)")
-      ->check(CLI::IsMember({"synchronous", "pipelined"}));
-  cmd->add_option("--expert-advantage", a->advantage, "reward | actor-critic | simple")
-      ->check(CLI::IsMember({"reward", "actor-critic", "simple"}));
-  cmd->add_option("--optimizer", a->optimizer, "kfac (ACKTR, the paper), rmsprop (Baselines' A2C) or sgd")
-      ->check(CLI::IsMember({"kfac", "rmsprop", "sgd"}));
-  cmd->add_flag("--expert-state-resets", a->expert_resets, "Start episodes in states the expert visited (paper 5.1)");
-  cmd->add_flag("--clip-rewards", a->clip_rewards, "Learn from sign(reward), as Baselines does on Atari (cartridges)");
+  add_config_key_flags(*cmd, a);
   cmd->add_option("--set", a->settings,
                   "Any config key as KEY=VALUE, repeatable, after the other flags: --set kfac.kl_clip=0.01 "
                   "(keys: docs/training.md)");
-  cmd->add_option("--eval-interval", a->eval_interval, "Evaluate every N updates (0 = only at the end if set)")
-      ->check(CLI::Range(0, 100000000));
   cmd->add_option("--plot", a->plot, "Write the training curve PNG here at the end");
   cmd->add_option("--dds-domain", a->dds_domain, "DDS domain for the metrics topics (xacktr metrics watch)")
       ->check(CLI::Range(0, 230));
@@ -306,7 +294,14 @@ void add_train_command(CLI::App& app) {
   cmd->add_flag("--no-dds", a->no_dds, "Do not publish metrics over DDS");
   cmd->add_flag("--resume", a->resume,
                 "Continue from <out>/checkpoint.xckpt, with <out>/config.json's settings unless --config is given");
-  cmd->callback([a] { run_train(*a); });
+  cmd->add_flag("--list-keys", a->list_keys, "Print every config key (default, allowed values, meaning) and exit");
+  cmd->callback([a] {
+    if (a->list_keys) {
+      std::fputs(runtime::train_config_table().c_str(), stdout);
+      return;
+    }
+    run_train(*a);
+  });
 }
 
 }  // namespace xacktr::cli

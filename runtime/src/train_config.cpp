@@ -123,24 +123,81 @@ std::string train_config_json(const TrainConfig& c) {
   return j.dump(2) + "\n";
 }
 
-TrainConfig set_train_config_key(TrainConfig c, std::string_view assignment) {
+TrainConfig set_train_config_key(TrainConfig c, std::string_view assignment, std::string_view origin) {
   const auto eq = assignment.find('=');
-  const std::string what = "--set " + std::string(assignment);
+  const std::string what = origin.empty() ? "--set " + std::string(assignment) : std::string(origin);
   if (eq == std::string_view::npos || eq == 0)
     throw_invalid_argument(what + ": expected KEY=VALUE, e.g. kfac.kl_clip=0.01");
   const std::string path(assignment.substr(0, eq));
   const std::string text(assignment.substr(eq + 1));
   const detail::ConfigKey* k = detail::find_config_key(path);
   if (k == nullptr) throw_invalid_argument(what + ": unknown key '" + path + "' (docs/training.md lists them)");
-  // JSON if it parses (numbers, true, "quoted"), else the text itself (a name or a path).
+  // JSON if it parses (numbers, true, "quoted"), else the text itself (a name, a path, a frame
+  // count such as 5M); text keys take anything but a JSON string verbatim (out=123).
   json value = json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (value.is_discarded()) value = text;
+  if (value.is_discarded() || (k->text && !value.is_string())) value = text;
   try {
     k->read(c, value);
   } catch (const Error& e) {
     throw_invalid_argument(what + ": " + e.what());
   }
   return c;
+}
+
+std::vector<TrainConfigKeyInfo> train_config_schema() {
+  const TrainConfig defaults;
+  std::vector<TrainConfigKeyInfo> out;
+  for (const detail::ConfigKey& k : detail::config_keys()) {
+    const json value = k.write(defaults);
+    out.push_back({.path = k.path,
+                   .default_value = value.dump(),
+                   .range = k.range,
+                   .doc = k.doc,
+                   .flag = k.flag,
+                   .is_switch = value.is_boolean()});
+  }
+  return out;
+}
+
+std::string train_config_table() {
+  std::string t = "| key | default | allowed | |\n|---|---|---|---|\n";
+  for (const TrainConfigKeyInfo& k : train_config_schema()) {
+    const json value = json::parse(k.default_value);
+    const std::string shown = value.is_string() ? value.get<std::string>() : k.default_value;
+    t += "| `";
+    t += k.path;
+    t += k.flag.empty() ? "`" : "` (`--" + k.flag + "`)";
+    t += shown.empty() ? " | none" : " | `" + shown + "`";
+    t += " | " + k.range;
+    t += " | " + k.doc;
+    t += " |\n";
+  }
+  return t;
+}
+
+std::int64_t parse_frame_count(const std::string& text) {
+  const std::string what = "'" + text + "' is not a frame count";
+  std::size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    throw_invalid_argument(what + " (a number, optionally with k, M or G: 5M, 200k)");
+  }
+  const std::string suffix = text.substr(used);
+  double scale = 1;
+  if (suffix == "k" || suffix == "K") {
+    scale = 1e3;
+  } else if (suffix == "M" || suffix == "m") {
+    scale = 1e6;
+  } else if (suffix == "G" || suffix == "g") {
+    scale = 1e9;
+  } else if (!suffix.empty()) {
+    throw_invalid_argument(what + ": unknown suffix '" + suffix + "' (use k, M or G)");
+  }
+  const double frames = value * scale;
+  if (!(frames >= 1) || frames > 1e13) throw_invalid_argument(what + ": must be between 1 and 1e13");
+  return static_cast<std::int64_t>(frames);
 }
 
 std::vector<std::string> train_config_keys() {

@@ -1,6 +1,9 @@
 #include "train_config_keys.h"
 
+#include <array>
+#include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <string>
 #include <type_traits>
@@ -21,6 +24,15 @@ struct Range {
   bool hi_open = false;
   [[nodiscard]] bool holds(double v) const { return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi); }
 };
+
+// The shortest decimal that reads back as this float, as a double (0.99F: 0.99, not
+// 0.9900000095367432): what config.json and the docs show for float fields.
+double shortest_decimal(float v) {
+  std::array<char, 32> text{};
+  const auto end = std::to_chars(text.data(), text.data() + text.size(), v).ptr;
+  const double d = std::strtod(std::string(text.data(), end).c_str(), nullptr);
+  return static_cast<float>(d) == v ? d : static_cast<double>(v);
+}
 
 std::string number_text(double v) {
   json j = v;
@@ -78,13 +90,13 @@ auto& field(Get get, const TrainConfig& c) {
 
 // A number key (integer or real, by the field's type), with an optional range.
 template <typename Get>
-ConfigKey number(std::string path, Get get, Range range = {}) {
+ConfigKey number(const std::string& path, Get get, Range range = {}) {
   using T = FieldOf<Get>;
   constexpr bool kInteger = std::is_integral_v<T>;
   auto check = [path, get, range](const TrainConfig& c) {
-    if (!range.holds(static_cast<double>(field(get, c)))) {
-      throw_invalid_argument(path + " must be " + range_text(range, kInteger));
-    }
+    const auto v = static_cast<double>(field(get, c));
+    if (!range.holds(v))
+      throw_invalid_argument(path + " must be " + range_text(range, kInteger) + ", got " + number_text(v));
   };
   auto read = [get](TrainConfig& c, const json& v) {  // the range is validate()'s, after every key
     if constexpr (kInteger) {
@@ -93,12 +105,36 @@ ConfigKey number(std::string path, Get get, Range range = {}) {
       get(c) = get_real<T>(v);
     }
   };
-  return {std::move(path), read, [get](const TrainConfig& c) { return json(field(get, c)); }, check};
+  ConfigKey k{.path = path,
+              .read = read,
+              .write =
+                  [get](const TrainConfig& c) {
+                    if constexpr (std::is_same_v<T, float>) {
+                      return json(shortest_decimal(field(get, c)));
+                    } else {
+                      return json(field(get, c));
+                    }
+                  },
+              .check = check};
+  if (range.lo != -kInf || range.hi != kInf) k.range = range_text(range, kInteger);
+  return k;
+}
+
+// A frame count: an integer, or text as users write it ("5M", "200k", "1.5M"); written as the
+// integer. Range: >= 1.
+template <typename Get>
+ConfigKey frame_count(std::string path, Get get) {
+  ConfigKey k = number(std::move(path), get, {.lo = 1});
+  k.read = [get](TrainConfig& c, const json& v) {
+    get(c) = v.is_string() ? parse_frame_count(v.get<std::string>()) : get_integer<std::int64_t>(v);
+  };
+  k.range = ">= 1 (or 5M, 200k)";
+  return k;
 }
 
 // A boolean or text key, with no range.
 template <typename Get>
-ConfigKey plain(std::string path, Get get) {
+ConfigKey plain(const std::string& path, Get get) {
   using T = FieldOf<Get>;
   auto read = [get](TrainConfig& c, const json& v) {
     if constexpr (std::is_same_v<T, bool>) {
@@ -116,12 +152,12 @@ ConfigKey plain(std::string path, Get get) {
       return json(field(get, c));
     }
   };
-  return {std::move(path), read, write, {}};
+  return {.path = path, .text = !std::is_same_v<T, bool>, .read = read, .write = write};
 }
 
 // A thread count: an integer 0..256, or "auto" (kAutoThreads).
 template <typename Get>
-ConfigKey threads(std::string path, Get get) {
+ConfigKey threads(const std::string& path, Get get) {
   auto read = [get](TrainConfig& c, const json& v) {
     if (v.is_string() && v.get<std::string>() == "auto") {
       get(c) = kAutoThreads;
@@ -137,20 +173,23 @@ ConfigKey threads(std::string path, Get get) {
   };
   auto check = [path, get](const TrainConfig& c) {
     const int n = field(get, c);
-    if (n != kAutoThreads && (n < 0 || n > 256)) throw_invalid_argument(path + " must be 0..256 or \"auto\"");
+    if (n != kAutoThreads && (n < 0 || n > 256)) {
+      throw_invalid_argument(path + " must be 0..256 or \"auto\", got " + std::to_string(n));
+    }
   };
-  return {std::move(path), read, write, check};
+  return {.path = path, .range = "0..256 or `auto`", .read = read, .write = write, .check = check};
 }
 
-// A name key (an enum), through its parse and to_string functions.
+// A name key (an enum), through its parse and to_string functions; `names` lists the values.
 template <typename Get, typename Parse, typename Name>
-ConfigKey named(std::string path, Get get, Parse parse, Name name) {
+ConfigKey named(const std::string& path, Get get, Parse parse, Name name, const std::string& names) {
   auto read = [get, parse](TrainConfig& c, const json& v) {
     if (!v.is_string()) throw_invalid_argument("must be a string, got " + v.dump());
     get(c) = parse(v.get<std::string>());
   };
-  return {
-      std::move(path), read, [get, name](const TrainConfig& c) { return json(std::string(name(field(get, c)))); }, {}};
+  return {.path = path, .range = names, .text = true, .read = read, .write = [get, name](const TrainConfig& c) {
+            return json(std::string(name(field(get, c))));
+          }};
 }
 
 const char* mode_name(TrainMode m) noexcept { return m == TrainMode::kPipelined ? "pipelined" : "synchronous"; }
@@ -167,156 +206,253 @@ constexpr Range kUnit{.lo = 0, .hi = 1};
 constexpr Range kUnitOpenTop{.lo = 0, .hi = 1, .hi_open = true};
 constexpr Range kAtLeastOne{.lo = 1};
 
+// One entry per key: path, field, range, then its line in docs/training.md and its flag.
 std::vector<ConfigKey> run_keys() {
   std::vector<ConfigKey> k;
   k.push_back(plain(
-      "env", [](TrainConfig & c) -> auto& { return c.env; }));
+                  "env", [](TrainConfig & c) -> auto& { return c.env; })
+                  .described("the environment (`xacktr envs` lists them)")
+                  .with_flag("env"));
   k.push_back(plain(
-      "expert", [](TrainConfig & c) -> auto& { return c.expert_path; }));
+                  "expert", [](TrainConfig & c) -> auto& { return c.expert_path; })
+                  .described("expert dataset (`xacktr expert solve/record`); empty: none")
+                  .with_flag("expert"));
   k.push_back(plain(
-      "out", [](TrainConfig & c) -> auto& { return c.out_dir; }));
+                  "out", [](TrainConfig & c) -> auto& { return c.out_dir; })
+                  .described("the run folder: logs, checkpoints, the final network")
+                  .with_flag("out"));
+  k.push_back(frame_count(
+                  "total_frames", [](TrainConfig & c) -> auto& { return c.total_frames; })
+                  .described("raw frames to train for (agent steps × frame skip)")
+                  .with_flag("frames"));
   k.push_back(number(
-      "total_frames", [](TrainConfig & c) -> auto& { return c.total_frames; }, kPositive));
+                  "seed", [](TrainConfig & c) -> auto& { return c.seed; })
+                  .described("run seed: initial network, episode seeds, sampling")
+                  .with_flag("seed"));
+  k.push_back(number("num_envs", [](TrainConfig & c) -> auto& { return c.num_envs; }, {.lo = 1, .hi = 4096})
+                  .described("environments stepped together (paper: 32)")
+                  .with_flag("envs"));
+  k.push_back(number("rollout_steps", [](TrainConfig & c) -> auto& { return c.rollout_steps; }, {.lo = 1, .hi = 1000})
+                  .described("agent steps per env and update (paper: 20)"));
   k.push_back(number(
-      "seed", [](TrainConfig & c) -> auto& { return c.seed; }));
-  k.push_back(number("num_envs", [](TrainConfig & c) -> auto& { return c.num_envs; }, {.lo = 1, .hi = 4096}));
-  k.push_back(number("rollout_steps", [](TrainConfig & c) -> auto& { return c.rollout_steps; }, {.lo = 1, .hi = 1000}));
-  k.push_back(number(
-      "gamma", [](TrainConfig & c) -> auto& { return c.gamma; }, kUnit));
+                  "gamma", [](TrainConfig & c) -> auto& { return c.gamma; }, kUnit)
+                  .described("discount (paper)"));
   k.push_back(plain(
-      "clip_rewards", [](TrainConfig & c) -> auto& { return c.clip_rewards; }));
+                  "clip_rewards", [](TrainConfig & c) -> auto& { return c.clip_rewards; })
+                  .described("learn from sign(reward), as Baselines does on Atari (set it for cartridges)")
+                  .with_flag("clip-rewards"));
   k.push_back(number(
-      "a2c_coef", [](TrainConfig & c) -> auto& { return c.a2c_coef; }, kNonNegative));
+                  "a2c_coef", [](TrainConfig & c) -> auto& { return c.a2c_coef; }, kNonNegative)
+                  .described("weight of the A2C term; 0: behavioural cloning (the expert loss alone)"));
   k.push_back(number(
-      "value_coef", [](TrainConfig & c) -> auto& { return c.value_coef; }, kNonNegative));
+                  "value_coef", [](TrainConfig & c) -> auto& { return c.value_coef; }, kNonNegative)
+                  .described("weight of the value loss (Baselines)"));
   k.push_back(number(
-      "entropy_coef", [](TrainConfig & c) -> auto& { return c.entropy_coef; }, kNonNegative));
+                  "entropy_coef", [](TrainConfig & c) -> auto& { return c.entropy_coef; }, kNonNegative)
+                  .described("weight of the entropy bonus (paper)"));
   k.push_back(number(
-      "expert_coef", [](TrainConfig & c) -> auto& { return c.expert_coef; }, kNonNegative));
-  k.push_back(number("expert_batch", [](TrainConfig & c) -> auto& { return c.expert_batch; }, {.lo = 1, .hi = 65536}));
+                  "expert_coef", [](TrainConfig & c) -> auto& { return c.expert_coef; }, kNonNegative)
+                  .described("λ, the weight of the expert loss (paper)"));
+  k.push_back(number("expert_batch", [](TrainConfig & c) -> auto& { return c.expert_batch; }, {.lo = 1, .hi = 65536})
+                  .described("expert samples per update (paper: 256)"));
   k.push_back(named(
-      "expert_advantage", [](TrainConfig & c) -> auto& { return c.expert_advantage; },
-      [](const std::string& s) { return nn::parse_expert_advantage(s); },
-      [](ExpertAdvantage a) { return nn::to_string(a); }));
+                  "expert_advantage", [](TrainConfig & c) -> auto& { return c.expert_advantage; },
+                  [](const std::string& s) { return nn::parse_expert_advantage(s); },
+                  [](ExpertAdvantage a) { return nn::to_string(a); }, "`reward`, `actor-critic`, `simple`")
+                  .described("the expert loss's advantage estimate (see below)")
+                  .with_flag("expert-advantage"));
   k.push_back(plain(
-      "expert_state_resets", [](TrainConfig & c) -> auto& { return c.expert_state_resets; }));
+                  "expert_state_resets", [](TrainConfig & c) -> auto& { return c.expert_state_resets; })
+                  .described("start episodes in states the expert visited (paper 5.1)")
+                  .with_flag("expert-state-resets"));
+  k.push_back(
+      number(
+          "expert_reset_probability", [](TrainConfig & c) -> auto& { return c.expert_reset_probability; }, kUnit)
+          .described("share of episode starts from an expert state, with expert_state_resets"));
   k.push_back(number(
-      "expert_reset_probability", [](TrainConfig & c) -> auto& { return c.expert_reset_probability; }, kUnit));
-  k.push_back(number(
-      "fc_units", [](TrainConfig & c) -> auto& { return c.fc_units; }));
-  k.push_back(named(
-      "mode", [](TrainConfig & c) -> auto& { return c.mode; }, parse_mode, mode_name));
+                  "fc_units", [](TrainConfig & c) -> auto& { return c.fc_units; })
+                  .described("units of the network's fully connected layer"));
+  k.push_back(
+      named(
+          "mode", [](TrainConfig & c) -> auto& { return c.mode; }, parse_mode, mode_name, "`synchronous`, `pipelined`")
+          .described("synchronous (bit-exact, resumable exactly) or pipelined (acting overlaps learning)")
+          .with_flag("mode"));
   k.push_back(threads(
-      "actor_threads", [](TrainConfig & c) -> auto& { return c.actor_threads; }));
+                  "actor_threads", [](TrainConfig & c) -> auto& { return c.actor_threads; })
+                  .described("emulator threads (0: the inference thread steps the envs), or `auto`")
+                  .with_flag("actor-threads"));
   k.push_back(threads(
-      "nn_threads", [](TrainConfig & c) -> auto& { return c.nn_threads; }));
+                  "nn_threads", [](TrainConfig & c) -> auto& { return c.nn_threads; })
+                  .described("threads of the network's passes, or `auto`"));
   k.push_back(number(
-      "log_interval_updates", [](TrainConfig & c) -> auto& { return c.log_interval_updates; }, kAtLeastOne));
+                  "log_interval_updates", [](TrainConfig & c) -> auto& { return c.log_interval_updates; }, kAtLeastOne)
+                  .described("updates between progress lines and progress.csv rows"));
   k.push_back(number(
-      "checkpoint_interval_updates", [](TrainConfig & c) -> auto& { return c.checkpoint_interval_updates; },
-      kAtLeastOne));
+                  "checkpoint_interval_updates", [](TrainConfig & c) -> auto& { return c.checkpoint_interval_updates; },
+                  kAtLeastOne)
+                  .described("updates between checkpoints (one is also written on exit)"));
+  k.push_back(
+      number(
+          "eval_interval_updates", [](TrainConfig & c) -> auto& { return c.eval_interval_updates; }, kNonNegative)
+          .described("updates between evaluations on held-out episode seeds; 0: none")
+          .with_flag("eval-interval"));
   k.push_back(number(
-      "eval_interval_updates", [](TrainConfig & c) -> auto& { return c.eval_interval_updates; }, kNonNegative));
-  k.push_back(number(
-      "eval_episodes", [](TrainConfig & c) -> auto& { return c.eval_episodes; }, kAtLeastOne));
+                  "eval_episodes", [](TrainConfig & c) -> auto& { return c.eval_episodes; }, kAtLeastOne)
+                  .described("episodes per periodic evaluation"));
   k.push_back(plain(
-      "progress_bar", [](TrainConfig & c) -> auto& { return c.progress_bar; }));
+                  "progress_bar", [](TrainConfig & c) -> auto& { return c.progress_bar; })
+                  .described("the terminal progress bar with ETA, when stdout is a terminal"));
   k.push_back(named(
-      "optimizer", [](TrainConfig & c) -> auto& { return c.optimizer; }, parse_optimizer,
-      [](OptimizerKind o) { return to_string(o); }));
+                  "optimizer", [](TrainConfig & c) -> auto& { return c.optimizer; }, parse_optimizer,
+                  [](OptimizerKind o) { return to_string(o); }, "`kfac`, `rmsprop`, `sgd`")
+                  .described("K-FAC (ACKTR, the paper), RMSprop (Baselines' A2C) or momentum SGD")
+                  .with_flag("optimizer"));
   return k;
 }
 
 void add_first_order_keys(std::vector<ConfigKey>& k) {
   k.push_back(number(
-      "sgd.learning_rate", [](TrainConfig & c) -> auto& { return c.sgd.learning_rate; }, kPositive));
+                  "sgd.learning_rate", [](TrainConfig & c) -> auto& { return c.sgd.learning_rate; }, kPositive)
+                  .described("momentum SGD: step size (not tuned)"));
   k.push_back(number(
-      "sgd.momentum", [](TrainConfig & c) -> auto& { return c.sgd.momentum; }, kUnitOpenTop));
+                  "sgd.momentum", [](TrainConfig & c) -> auto& { return c.sgd.momentum; }, kUnitOpenTop)
+                  .described("momentum SGD: v ← m v + g, w ← w − lr v"));
   k.push_back(number(
-      "sgd.max_grad_norm", [](TrainConfig & c) -> auto& { return c.sgd.max_grad_norm; }, kNonNegative));
+                  "sgd.max_grad_norm", [](TrainConfig & c) -> auto& { return c.sgd.max_grad_norm; }, kNonNegative)
+                  .described("momentum SGD: global gradient-norm clip (0: none)"));
   k.push_back(number(
-      "rmsprop.learning_rate", [](TrainConfig & c) -> auto& { return c.rmsprop.learning_rate; }, kPositive));
+                  "rmsprop.learning_rate", [](TrainConfig & c) -> auto& { return c.rmsprop.learning_rate; }, kPositive)
+                  .described("RMSprop: step size, constant (Baselines' `a2c.py`)"));
   k.push_back(number(
-      "rmsprop.alpha", [](TrainConfig & c) -> auto& { return c.rmsprop.alpha; }, kUnitOpenTop));
+                  "rmsprop.alpha", [](TrainConfig & c) -> auto& { return c.rmsprop.alpha; }, kUnitOpenTop)
+                  .described("RMSprop: decay of the mean square, which starts at 1 (TensorFlow's RMSProp)"));
   k.push_back(number(
-      "rmsprop.epsilon", [](TrainConfig & c) -> auto& { return c.rmsprop.epsilon; }, kPositive));
-  k.push_back(number(
-      "rmsprop.max_grad_norm", [](TrainConfig & c) -> auto& { return c.rmsprop.max_grad_norm; }, kNonNegative));
+                  "rmsprop.epsilon", [](TrainConfig & c) -> auto& { return c.rmsprop.epsilon; }, kPositive)
+                  .described("RMSprop: ε, inside the root (TensorFlow's)"));
+  k.push_back(
+      number(
+          "rmsprop.max_grad_norm", [](TrainConfig & c) -> auto& { return c.rmsprop.max_grad_norm; }, kNonNegative)
+          .described("RMSprop: global gradient-norm clip (0: none)"));
 }
 
-// K-FAC's ranges are KfacConfig::validate()'s (kfac/config.h): type checks only here.
+// A K-FAC key: its range is KfacConfig::validate()'s (kfac/config.h), only the type is checked here.
+template <typename Get>
+ConfigKey kfac_key(std::string path, Get get, std::string doc) {
+  ConfigKey k;
+  if constexpr (std::is_same_v<FieldOf<Get>, bool>) {
+    k = plain(std::move(path), get);
+  } else {
+    k = number(std::move(path), get);
+  }
+  k.range = "kfac/config.h";
+  return std::move(k).described(std::move(doc));
+}
+
 void add_kfac_keys(std::vector<ConfigKey>& k) {
-  k.push_back(number(
-      "kfac.learning_rate", [](TrainConfig & c) -> auto& { return c.kfac.learning_rate; }));
-  k.push_back(number(
-      "kfac.momentum", [](TrainConfig & c) -> auto& { return c.kfac.momentum; }));
-  k.push_back(number(
-      "kfac.kl_clip", [](TrainConfig & c) -> auto& { return c.kfac.kl_clip; }));
-  k.push_back(number(
-      "kfac.damping", [](TrainConfig & c) -> auto& { return c.kfac.damping; }));
-  k.push_back(number(
-      "kfac.stats_decay", [](TrainConfig & c) -> auto& { return c.kfac.stats_decay; }));
-  k.push_back(number(
-      "kfac.cold_iterations", [](TrainConfig & c) -> auto& { return c.kfac.cold_iterations; }));
-  k.push_back(number(
-      "kfac.cold_max_grad_norm", [](TrainConfig & c) -> auto& { return c.kfac.cold_max_grad_norm; }));
-  k.push_back(number(
-      "kfac.refresh_interval_updates", [](TrainConfig & c) -> auto& { return c.kfac.refresh_interval_updates; }));
-  k.push_back(number(
-      "kfac.refresh_lag_updates", [](TrainConfig & c) -> auto& { return c.kfac.refresh_lag_updates; }));
-  k.push_back(plain(
-      "kfac.background_refresh", [](TrainConfig & c) -> auto& { return c.kfac.background_refresh; }));
-  k.push_back(number(
-      "kfac.refresh_thread_nice", [](TrainConfig & c) -> auto& { return c.kfac.refresh_thread_nice; }));
-  k.push_back(number(
-      "kfac.eigen_max_dim", [](TrainConfig & c) -> auto& { return c.kfac.eigen_max_dim; }));
-  k.push_back(number(
-      "kfac.lr_decay_updates", [](TrainConfig & c) -> auto& { return c.kfac.lr_decay_updates; }));
-  k.push_back(number(
-      "kfac.stats_sample_fraction", [](TrainConfig & c) -> auto& { return c.kfac.stats_sample_fraction; }));
-  k.push_back(number(
-      "kfac.stats_min_samples", [](TrainConfig & c) -> auto& { return c.kfac.stats_min_samples; }));
-  k.push_back(number(
-      "kfac.stats_conv_location_stride", [](TrainConfig & c) -> auto& { return c.kfac.stats_conv_location_stride; }));
-  k.push_back(number(
-      "kfac.stats_conv_max_locations", [](TrainConfig & c) -> auto& { return c.kfac.stats_conv_max_locations; }));
-  k.push_back(number(
-      "kfac.stats_interval_updates", [](TrainConfig & c) -> auto& { return c.kfac.stats_interval_updates; }));
-  k.push_back(number(
-      "kfac.low_rank_a_rank", [](TrainConfig & c) -> auto& { return c.kfac.low_rank_a_rank; }));
-  k.push_back(number(
-      "kfac.low_rank_oversampling", [](TrainConfig & c) -> auto& { return c.kfac.low_rank_oversampling; }));
-  k.push_back(number(
-      "kfac.low_rank_power_iterations", [](TrainConfig & c) -> auto& { return c.kfac.low_rank_power_iterations; }));
-  k.push_back(plain(
-      "kfac.low_rank_warm_start", [](TrainConfig & c) -> auto& { return c.kfac.low_rank_warm_start; }));
-  k.push_back(number(
-      "kfac.low_rank_g_tolerance", [](TrainConfig & c) -> auto& { return c.kfac.low_rank_g_tolerance; }));
+  k.push_back(kfac_key(
+      "kfac.learning_rate", [](TrainConfig & c) -> auto& { return c.kfac.learning_rate; },
+      "step size α (paper: 0.125)"));
+  k.push_back(kfac_key(
+      "kfac.momentum", [](TrainConfig & c) -> auto& { return c.kfac.momentum; },
+      "v ← m v + u, w ← w − lr (1 − m) v (Baselines)"));
+  k.push_back(kfac_key(
+      "kfac.kl_clip", [](TrainConfig & c) -> auto& { return c.kfac.kl_clip; },
+      "trust region: the update is scaled by min(1, sqrt(kl_clip / (lr² Σ p·g)))"));
+  k.push_back(kfac_key(
+      "kfac.damping", [](TrainConfig & c) -> auto& { return c.kfac.damping; },
+      "Tikhonov damping added to the Kronecker factors"));
+  k.push_back(kfac_key(
+      "kfac.stats_decay", [](TrainConfig & c) -> auto& { return c.kfac.stats_decay; },
+      "running-average decay of the factors"));
+  k.push_back(kfac_key(
+      "kfac.cold_iterations", [](TrainConfig & c) -> auto& { return c.kfac.cold_iterations; },
+      "first updates done as clipped momentum SGD (Baselines: 10)"));
+  k.push_back(kfac_key(
+      "kfac.cold_max_grad_norm", [](TrainConfig & c) -> auto& { return c.kfac.cold_max_grad_norm; },
+      "gradient-norm clip of those cold updates (≤ 0: off)"));
+  k.push_back(kfac_key(
+      "kfac.refresh_interval_updates", [](TrainConfig & c) -> auto& { return c.kfac.refresh_interval_updates; },
+      "updates between preconditioner refreshes"));
+  k.push_back(kfac_key(
+      "kfac.refresh_lag_updates", [](TrainConfig & c) -> auto& { return c.kfac.refresh_lag_updates; },
+      "a refresh requested at update k is used from k + lag on"));
+  k.push_back(kfac_key(
+      "kfac.background_refresh", [](TrainConfig & c) -> auto& { return c.kfac.background_refresh; },
+      "compute lagged refreshes on a background thread (bit-identical either way)"));
+  k.push_back(kfac_key(
+      "kfac.refresh_thread_nice", [](TrainConfig & c) -> auto& { return c.kfac.refresh_thread_nice; },
+      "nice levels of the refresh thread below the learner"));
+  k.push_back(kfac_key(
+      "kfac.eigen_max_dim", [](TrainConfig & c) -> auto& { return c.kfac.eigen_max_dim; },
+      "layers with a larger factor use factored damping instead of eigendecompositions"));
+  k.push_back(kfac_key(
+      "kfac.lr_decay_updates", [](TrainConfig & c) -> auto& { return c.kfac.lr_decay_updates; },
+      "linear learning-rate decay to 0 over this many updates (0: constant)"));
+  k.push_back(kfac_key(
+      "kfac.stats_sample_fraction", [](TrainConfig & c) -> auto& { return c.kfac.stats_sample_fraction; },
+      "share of the rollout's samples in the statistics (1: all, as Baselines)"));
+  k.push_back(kfac_key(
+      "kfac.stats_min_samples", [](TrainConfig & c) -> auto& { return c.kfac.stats_min_samples; },
+      "at least this many statistics samples per update"));
+  k.push_back(kfac_key(
+      "kfac.stats_conv_location_stride", [](TrainConfig & c) -> auto& { return c.kfac.stats_conv_location_stride; },
+      "conv A factors from every stride-th patch row"));
+  k.push_back(kfac_key(
+      "kfac.stats_conv_max_locations", [](TrainConfig & c) -> auto& { return c.kfac.stats_conv_max_locations; },
+      "at most this many patch rows per example in a conv A factor"));
+  k.push_back(kfac_key(
+      "kfac.stats_interval_updates", [](TrainConfig & c) -> auto& { return c.kfac.stats_interval_updates; },
+      "statistics on every n-th update"));
+  k.push_back(kfac_key(
+      "kfac.low_rank_a_rank", [](TrainConfig & c) -> auto& { return c.kfac.low_rank_a_rank; },
+      "eigenpairs of the fc layer's low-rank A side (0: exact Cholesky solves)"));
+  k.push_back(kfac_key(
+      "kfac.low_rank_oversampling", [](TrainConfig & c) -> auto& { return c.kfac.low_rank_oversampling; },
+      "extra columns of the randomized sketch"));
+  k.push_back(kfac_key(
+      "kfac.low_rank_power_iterations", [](TrainConfig & c) -> auto& { return c.kfac.low_rank_power_iterations; },
+      "subspace iterations of the range finder"));
+  k.push_back(kfac_key(
+      "kfac.low_rank_warm_start", [](TrainConfig & c) -> auto& { return c.kfac.low_rank_warm_start; },
+      "start each range finder from the previous refresh's basis"));
+  k.push_back(kfac_key(
+      "kfac.low_rank_g_tolerance", [](TrainConfig & c) -> auto& { return c.kfac.low_rank_g_tolerance; },
+      "relative tolerance of the truncated G side (0: dense)"));
 }
 
 void add_preprocess_keys(std::vector<ConfigKey>& k) {
   k.push_back(number("preprocess.frame_skip", [](TrainConfig & c) -> auto& { return c.preprocess.frame_skip; },
-                     {.lo = 1, .hi = 64}));
+                     {.lo = 1, .hi = 64})
+                  .described("raw frames per agent step (action repeat)"));
   k.push_back(plain(
-      "preprocess.max_pool", [](TrainConfig & c) -> auto& { return c.preprocess.max_pool; }));
+                  "preprocess.max_pool", [](TrainConfig & c) -> auto& { return c.preprocess.max_pool; })
+                  .described("observe the pixel-wise max of the last two raw frames"));
   k.push_back(number(
-      "preprocess.sticky_action_prob", [](TrainConfig & c) -> auto& { return c.preprocess.sticky_action_prob; },
-      kUnitOpenTop));
+                  "preprocess.sticky_action_prob",
+                  [](TrainConfig & c) -> auto& { return c.preprocess.sticky_action_prob; }, kUnitOpenTop)
+                  .described("per raw frame, probability of repeating the previous action"));
   k.push_back(number("preprocess.noop_max", [](TrainConfig & c) -> auto& { return c.preprocess.noop_max; },
-                     {.lo = 0, .hi = 100000}));
+                     {.lo = 0, .hi = 100000})
+                  .described("on reset, 1..noop_max raw no-op frames (0: none)"));
   k.push_back(plain(
-      "preprocess.episodic_life", [](TrainConfig & c) -> auto& { return c.preprocess.episodic_life; }));
+                  "preprocess.episodic_life", [](TrainConfig & c) -> auto& { return c.preprocess.episodic_life; })
+                  .described("a lost life ends the agent's episode (not the game)"));
   k.push_back(number(
-      "preprocess.max_episode_steps", [](TrainConfig & c) -> auto& { return c.preprocess.max_episode_steps; },
-      kNonNegative));
+                  "preprocess.max_episode_steps",
+                  [](TrainConfig & c) -> auto& { return c.preprocess.max_episode_steps; }, kNonNegative)
+                  .described("agent steps before truncation (0: the game's own limit only)"));
   k.push_back(
-      number("preprocess.width", [](TrainConfig & c) -> auto& { return c.preprocess.width; }, {.lo = 0, .hi = 4096}));
+      number("preprocess.width", [](TrainConfig & c) -> auto& { return c.preprocess.width; }, {.lo = 0, .hi = 4096})
+          .described("observation width after resizing (0 with height 0: no resize)"));
   k.push_back(
-      number("preprocess.height", [](TrainConfig & c) -> auto& { return c.preprocess.height; }, {.lo = 0, .hi = 4096}));
+      number("preprocess.height", [](TrainConfig & c) -> auto& { return c.preprocess.height; }, {.lo = 0, .hi = 4096})
+          .described("observation height after resizing"));
   k.push_back(number("preprocess.frame_stack", [](TrainConfig & c) -> auto& { return c.preprocess.frame_stack; },
-                     {.lo = 1, .hi = 64}));
+                     {.lo = 1, .hi = 64})
+                  .described("frames stacked into one observation"));
   k.push_back(plain(
-      "preprocess.mask_hud", [](TrainConfig & c) -> auto& { return c.preprocess.mask_hud; }));
+                  "preprocess.mask_hud", [](TrainConfig & c) -> auto& { return c.preprocess.mask_hud; })
+                  .described("black out the game's score and lives area before resizing"));
 }
 
 }  // namespace

@@ -14,7 +14,11 @@
 namespace xacktr::runtime::detail {
 
 struct ConfigKey {
-  std::string path;  // "num_envs", "kfac.kl_clip": the object names and the key, joined by '.'
+  std::string path;   // "num_envs", "kfac.kl_clip": the object names and the key, joined by '.'
+  std::string doc;    // one line for docs/training.md's table and the flag's help (Markdown)
+  std::string range;  // the allowed values as check's errors say them ("1..4096"), or ""
+  std::string flag;   // the `xacktr train` flag without "--" ("envs"), or "" (only --set)
+  bool text = false;  // the value is text (a name or a path): flags and --set take it verbatim
   // Sets the field from a JSON value: Error(kInvalidArgument) saying what is wrong (a wrong type,
   // a value the field's type cannot hold), without the key's name (the caller adds it). The
   // range is check's, run by validate() once every key is read.
@@ -23,6 +27,15 @@ struct ConfigKey {
   // Error(kInvalidArgument) "<path> must be <range>" when the field is out of its range (no-op
   // for keys without one: text, booleans, names, and kfac.* which KfacConfig::validate checks).
   std::function<void(const TrainConfig&)> check;
+
+  ConfigKey&& described(std::string line) && {
+    doc = std::move(line);
+    return std::move(*this);
+  }
+  ConfigKey&& with_flag(std::string name) && {
+    flag = std::move(name);
+    return std::move(*this);
+  }
 };
 
 // Every key, in the order of docs/training.md's table.

@@ -35,7 +35,7 @@ expect_rc 0 "train" "$xacktr" train --env maze:my-way-home-very-sparse --expert 
 expect_rc 0 "eval" "$xacktr" eval "$work/run" --episodes 1
 expect_rc 0 "train --set" "$xacktr" train --env maze:my-way-home-very-sparse --expert "$work/e.xexp" --envs 2 \
   --frames 160 --out "$work/run-set" --no-dds --set kfac.kl_clip=0.01 --set eval_episodes=3
-if grep -q '"kl_clip": 0.0099999997' "$work/run-set/config.json" && grep -q '"eval_episodes": 3' "$work/run-set/config.json"; then
+if grep -q '"kl_clip": 0.01,' "$work/run-set/config.json" && grep -q '"eval_episodes": 3' "$work/run-set/config.json"; then
   echo "ok: --set reached config.json"; passes=$((passes + 1))
 else
   echo "FAIL: --set did not reach config.json"; cat "$work/run-set/config.json"; failures=$((failures + 1))

@@ -156,38 +156,60 @@ TEST(TrainConfig, AnyKeyIsSetFromKeyEqualsValue) {
   EXPECT_NE(error_of_set("seed=-1").find("must not be negative"), std::string::npos);
 }
 
-// docs/training.md's table lists every key of the schema (as `key` or `group.{a,b,...}`) and no
-// other: the table cannot fall behind the code.
-TEST(TrainConfig, TheDocumentedKeysAreTheSchemasKeys) {
+// docs/training.md's configuration table is the schema's (train_config_table(), what
+// `xacktr train --list-keys` prints), byte for byte: the table cannot fall behind the code.
+TEST(TrainConfig, TheDocumentedTableIsTheSchemas) {
   std::ifstream doc(testing::source_dir() / "docs" / "training.md");
   ASSERT_TRUE(doc) << "docs/training.md";
-  std::set<std::string> documented;
+  std::string table;
   bool in_table = false;
   for (std::string line; std::getline(doc, line);) {
-    if (line.starts_with("## Configuration")) in_table = true;
-    if (!in_table || !line.starts_with("| `")) {
-      if (in_table && !documented.empty() && !line.starts_with("|")) break;
-      continue;
-    }
-    const std::string first = line.substr(2, line.find(" |", 2) - 2);  // the key column
-    for (std::size_t at = first.find('`'); at != std::string::npos; at = first.find('`', at + 1)) {
-      const std::size_t end = first.find('`', at + 1);
-      const std::string token = first.substr(at + 1, end - at - 1);
-      at = end;
-      if (token.starts_with("--")) continue;  // a flag name in parentheses
-      const std::size_t brace = token.find('{');
-      if (brace == std::string::npos) {
-        documented.insert(token);
-        continue;
-      }
-      std::stringstream leaves(token.substr(brace + 1, token.size() - brace - 2));
-      for (std::string leaf; std::getline(leaves, leaf, ',');) documented.insert(token.substr(0, brace) + leaf);
-    }
+    if (in_table && line.empty()) break;
+    if (in_table) table += line + "\n";
+    if (line == "<!-- xacktr train --list-keys -->") in_table = true;
   }
-  const std::vector<std::string> keys = train_config_keys();
-  const std::set<std::string> schema(keys.begin(), keys.end());
-  for (const auto& k : schema) EXPECT_TRUE(documented.contains(k)) << k << " is not in docs/training.md";
-  for (const auto& k : documented) EXPECT_TRUE(schema.contains(k)) << k << " is documented but not a key";
+  ASSERT_TRUE(in_table) << "no generated table in docs/training.md";
+  EXPECT_EQ(table, train_config_table()) << "regenerate it with xacktr train --list-keys";
+}
+
+// Every key has its one line; flags are unique; the defaults are TrainConfig's.
+TEST(TrainConfig, EveryKeyIsDescribedAndFlagsAreUnique) {
+  std::set<std::string> flags;
+  for (const TrainConfigKeyInfo& k : train_config_schema()) {
+    EXPECT_FALSE(k.doc.empty()) << k.path;
+    if (!k.flag.empty()) EXPECT_TRUE(flags.insert(k.flag).second) << k.flag;
+  }
+  EXPECT_TRUE(flags.contains("envs"));
+  const auto schema = train_config_schema();
+  const auto envs = std::find_if(schema.begin(), schema.end(), [](const auto& k) { return k.path == "num_envs"; });
+  ASSERT_NE(envs, schema.end());
+  EXPECT_EQ(envs->default_value, "32");
+  EXPECT_EQ(envs->range, "1..4096");
+  EXPECT_EQ(envs->flag, "envs");
+}
+
+// Frame counts as users write them, from a flag, --set or a file; range errors give the value.
+TEST(TrainConfig, FrameCountsTakeSuffixesAndRangeErrorsNameTheValue) {
+  EXPECT_EQ(parse_frame_count("5M"), 5000000);
+  EXPECT_EQ(parse_frame_count("1.5k"), 1500);
+  EXPECT_EQ(parse_frame_count("1000000"), 1000000);
+  EXPECT_THROW((void)parse_frame_count("5X"), Error);
+  EXPECT_THROW((void)parse_frame_count("0"), Error);
+  EXPECT_THROW((void)parse_frame_count("lots"), Error);
+  EXPECT_EQ(parse_train_config(R"({"total_frames": "10M"})", "test").total_frames, 10000000);
+  EXPECT_EQ(set_train_config_key({}, "total_frames=200k").total_frames, 200000);
+  EXPECT_EQ(set_train_config_key({}, "out=123").out_dir, "123");  // text keys take the text verbatim
+  TrainConfig c;
+  c.num_envs = 0;
+  try {
+    c.validate();
+    FAIL() << "num_envs 0 accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("num_envs must be 1..4096, got 0"), std::string::npos) << e.what();
+  }
+  // Float fields are written as the shortest decimal that reads back the same.
+  EXPECT_NE(train_config_json({}).find("\"gamma\": 0.99,"), std::string::npos);
+  EXPECT_EQ(parse_train_config(train_config_json({}), "round trip").gamma, TrainConfig{}.gamma);
 }
 
 TEST(TrainConfig, ThreadCountsAreAutoByDefaultAndFollowTheCores) {

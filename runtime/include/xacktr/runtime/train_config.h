@@ -107,10 +107,30 @@ struct TrainConfig {
 [[nodiscard]] std::string train_config_json(const TrainConfig& config);
 // One key set from "KEY=VALUE" (`xacktr train --set kfac.kl_clip=0.01`): KEY a path of the
 // schema ("num_envs", "kfac.kl_clip", "preprocess.frame_stack"), VALUE JSON (a number, true,
-// "text") or else plain text. Error(kInvalidArgument) naming the assignment for an unknown key or
-// a value of the wrong type; ranges are validate()'s.
-[[nodiscard]] TrainConfig set_train_config_key(TrainConfig config, std::string_view assignment);
+// "quoted") or else plain text; text keys (names, paths) take any other VALUE verbatim.
+// Error(kInvalidArgument) naming the assignment (or `origin`, e.g. "--frames 5X", when given)
+// for an unknown key or a value of the wrong type; ranges are validate()'s.
+[[nodiscard]] TrainConfig set_train_config_key(TrainConfig config, std::string_view assignment,
+                                               std::string_view origin = {});
 // Every key of the config file, as the paths set_train_config_key takes (the schema's order).
 [[nodiscard]] std::vector<std::string> train_config_keys();
+
+// What the schema says of one key: docs/training.md's table and `xacktr train`'s flags come
+// from these.
+struct TrainConfigKeyInfo {
+  std::string path;           // "num_envs"
+  std::string default_value;  // TrainConfig{}'s value as config.json writes it ("32", "\"auto\"")
+  std::string range;          // allowed values ("1..4096"), or "" when the type says it all
+  std::string doc;            // one line (Markdown)
+  std::string flag;           // the `xacktr train` flag without "--" ("envs"), or ""
+  bool is_switch = false;     // a boolean: its flag takes no value and sets true
+};
+[[nodiscard]] std::vector<TrainConfigKeyInfo> train_config_schema();
+// docs/training.md's configuration table: one row per key, in the schema's order.
+[[nodiscard]] std::string train_config_table();
+
+// A frame count as users write it: "5M", "200k", "1.5M", "1000000". Error(kInvalidArgument)
+// saying what is wrong for anything else or a count outside 1..1e13.
+[[nodiscard]] std::int64_t parse_frame_count(const std::string& text);
 
 }  // namespace xacktr::runtime
