@@ -31,6 +31,10 @@ function(xacktr_configure_toolchain_flags)
   elseif(NOT XACKTR_SANITIZER STREQUAL "")
     message(FATAL_ERROR "XACKTR_SANITIZER must be '', 'address', 'thread' or 'fuzzer', not '${XACKTR_SANITIZER}'")
   endif()
+  if(NOT XACKTR_SANITIZER STREQUAL "")
+    # The rings check their single-producer / single-consumer roles (runtime/blocking_ring.h).
+    add_compile_definitions(XACKTR_RING_ROLE_CHECKS=1)
+  endif()
 endfunction()
 
 # xacktr_add_module(NAME <name> [DEPS <targets>...] [PRIVATE_DEPS <targets>...])

@@ -95,9 +95,9 @@ std::size_t checked_ring_capacity(std::size_t requested, const char* ring) {
 
 // The index rings the runtime instantiates everywhere: compiled once here, and so checked for
 // every member even where a header user calls only a few.
-template class SpscRing<std::uint32_t>;
-template class SpscRing<std::uint64_t>;
-template class MpmcRing<std::uint32_t>;
-template class MpmcRing<std::uint64_t>;
+template class BlockingRing<detail::SpscCore<std::uint32_t>>;
+template class BlockingRing<detail::SpscCore<std::uint64_t>>;
+template class BlockingRing<detail::MpmcCore<std::uint32_t>>;
+template class BlockingRing<detail::MpmcCore<std::uint64_t>>;
 
 }  // namespace xacktr::runtime

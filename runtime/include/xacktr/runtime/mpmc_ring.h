@@ -1,6 +1,7 @@
 // Bounded lock-free multi-producer / multi-consumer ring (Dmitry Vyukov's design: one sequence
-// number per cell), with batch operations and blocking (spin-then-park) push/pop. Same member
-// names and semantics as SpscRing. Protocol, orderings and numbers: docs/runtime-rings.md.
+// number per cell), with batch operations and blocking (spin-then-park) push/pop: MpmcRing<T>,
+// the shell of blocking_ring.h over MpmcCore<T>, with the same members as SpscRing. Protocol,
+// orderings and numbers: docs/runtime-rings.md.
 //
 // Cell protocol, for position p (cell p & mask, lap size = capacity). Sequence values are
 // doubled so that "full for p" (odd) never equals "free for p + 1" (even), which Vyukov's
@@ -24,56 +25,65 @@
 #include <type_traits>
 #include <utility>
 
+#include "xacktr/runtime/blocking_ring.h"
 #include "xacktr/runtime/wait.h"
 
 namespace xacktr::runtime {
 
-// Threading: every member may be called from any number of threads at once (try_push,
-// try_push_batch and push by producers; try_pop, try_pop_batch and pop by consumers; close,
-// is_closed, size_approx, capacity, wait_mode and parked_approx by anyone). Construction and destruction while no other
-// thread uses the ring; the destructor destroys the items still inside. Items of one producer
-// come out in the order it pushed them (to every consumer: each sees an increasing subsequence).
+namespace detail {
+
+// The bare MPMC queue: cells, their sequence numbers and the two claim counters, publications
+// with the protocol's ordering (step (a) of wait.h); no closing, no waiting (BlockingRing's).
+// Every member from any number of threads.
 template <typename T>
-class MpmcRing {
+class MpmcCore {
   static_assert(std::is_nothrow_move_constructible_v<T>, "MpmcRing<T>: T must be nothrow move-constructible");
   static_assert(std::is_nothrow_move_assignable_v<T>, "MpmcRing<T>: T must be nothrow move-assignable");
   static_assert(std::is_nothrow_destructible_v<T>, "MpmcRing<T>: T must be nothrow destructible");
 
  public:
   using value_type = T;
+  static constexpr const char* kName = "MpmcRing";
+  static constexpr bool kSingleProducer = false;
+  static constexpr bool kSingleConsumer = false;
 
-  // `capacity` items, rounded up to a power of two. Throws Error(kInvalidArgument) when it is 0
-  // or above detail::kMaxRingCapacity (2^30). `mode`: what blocking push()/pop() do after
-  // spinning, and what every publication costs (wait.h).
-  explicit MpmcRing(std::size_t capacity, WaitMode mode = WaitMode::kPark)
-      : capacity_(detail::checked_ring_capacity(capacity, "MpmcRing")),
-        mask_(capacity_ - 1),
-        mode_(mode),
-        protocol_(detail::protocol_for(mode)),
-        cells_(std::make_unique<Cell[]>(capacity_)) {
+  MpmcCore(std::size_t capacity, Protocol protocol)
+      : capacity_(capacity), mask_(capacity - 1), protocol_(protocol), cells_(std::make_unique<Cell[]>(capacity)) {
     for (std::size_t i = 0; i < capacity_; ++i)
       cells_[i].seq.store(2 * i, std::memory_order_relaxed);  // not shared yet
   }
-  ~MpmcRing() {
+  ~MpmcCore() {
     const std::size_t head = dequeue_pos_.load(std::memory_order_relaxed);  // no concurrent user any more
     const std::size_t tail = enqueue_pos_.load(std::memory_order_relaxed);
     for (std::size_t pos = head; pos != tail; ++pos) item(pos)->~T();
   }
-  MpmcRing(const MpmcRing&) = delete;
-  MpmcRing& operator=(const MpmcRing&) = delete;
+  MpmcCore(const MpmcCore&) = delete;
+  MpmcCore& operator=(const MpmcCore&) = delete;
 
-  // Any producer. Moves (or copies) `value` in and returns true; returns false, leaving `value`
-  // untouched, when the ring is full or closed.
-  bool try_push(T&& value) { return try_emplace_from(value); }
-  bool try_push(const T& value) requires std::is_copy_constructible_v<T> {
-    T copy(value);
-    return try_emplace_from(copy);
+  bool try_push(T& value) {
+    std::size_t pos = enqueue_pos_.load(std::memory_order_relaxed);
+    Cell* cell = nullptr;
+    for (;;) {
+      cell = &cells_[pos & mask_];
+      // acquire: pairs with release_cell() of the previous lap (see try_push_batch()).
+      const std::ptrdiff_t dif = distance(cell->seq.load(std::memory_order_acquire), free_seq(pos));
+      if (dif == 0) {
+        // relaxed: claim only.
+        if (enqueue_pos_.compare_exchange_weak(pos, pos + 1, std::memory_order_relaxed, std::memory_order_relaxed)) {
+          break;
+        }
+      } else if (dif < 0) {
+        return false;  // full
+      } else {
+        pos = enqueue_pos_.load(std::memory_order_relaxed);
+      }
+    }
+    ::new (static_cast<void*>(cell->storage)) T(std::move(value));
+    publish_cell(pos);
+    return true;
   }
 
-  // Any producer. Moves values[0, n) in for the largest n that fits in consecutive free cells and
-  // returns n; values[n, size) are untouched. The n items are consecutive in the ring.
   std::size_t try_push_batch(std::span<T> values) {
-    if (values.empty() || closed_.load(std::memory_order_acquire)) return 0;  // acquire: pairs with close()
     std::size_t pos = enqueue_pos_.load(std::memory_order_relaxed);
     std::size_t n = 0;
     for (;;) {
@@ -97,13 +107,9 @@ class MpmcRing {
       ::new (static_cast<void*>(cells_[(pos + i) & mask_].storage)) T(std::move(values[i]));
       publish_cell(pos + i);
     }
-    if (protocol_ != detail::Protocol::kSpin)
-      not_empty_.notify_all(protocol_);  // step (b)/(c): several consumers may proceed
     return n;
   }
 
-  // Any consumer. Moves the oldest available item into `out` and returns true; false when the
-  // ring is empty (or the oldest claimed position is not published yet).
   bool try_pop(T& out) {
     std::size_t pos = dequeue_pos_.load(std::memory_order_relaxed);
     Cell* cell = nullptr;
@@ -127,13 +133,10 @@ class MpmcRing {
     out = std::move(*slot);
     slot->~T();
     release_cell(pos);
-    if (protocol_ != detail::Protocol::kSpin) not_full_.notify_one(protocol_);  // step (b)/(c)
     return true;
   }
 
-  // Any consumer. Moves up to out.size() consecutive available items into out[0, n), returns n.
   std::size_t try_pop_batch(std::span<T> out) {
-    if (out.empty()) return 0;
     std::size_t pos = dequeue_pos_.load(std::memory_order_relaxed);
     std::size_t n = 0;
     for (;;) {
@@ -155,48 +158,19 @@ class MpmcRing {
       slot->~T();
       release_cell(pos + i);
     }
-    if (protocol_ != detail::Protocol::kSpin) not_full_.notify_all(protocol_);  // step (b)/(c)
     return n;
   }
 
-  // Any producer. Waits (spin, then park) while full; returns false, leaving `value` untouched,
-  // once the ring is closed (also when it was closed while waiting).
-  bool push(T&& value) { return blocking_push(value); }
-  bool push(const T& value) requires std::is_copy_constructible_v<T> {
-    T copy(value);
-    return blocking_push(copy);
+  // The ready() probes, step (3) of the wake-up protocol: seq_cst loads, against publish_cell()
+  // (consumers) and release_cell() (producers).
+  [[nodiscard]] bool poppable_seq_cst() const noexcept {
+    const std::size_t pos = dequeue_pos_.load(std::memory_order_seq_cst);
+    return distance(cells_[pos & mask_].seq.load(std::memory_order_seq_cst), full_seq(pos)) >= 0;
   }
-
-  // Any consumer. Waits (spin, then park) while empty; returns false only when the ring is closed
-  // and empty: every item whose push happened before close() is still delivered to someone.
-  bool pop(T& out) {
-    bool got = false;
-    spin_then_park(
-        protocol_, not_empty_,
-        [&] {
-          if (try_pop(out)) return got = true;
-          // acquire: pairs with close(); pushes that happened before close() are then visible.
-          if (!closed_.load(std::memory_order_acquire)) return false;
-          got = try_pop(out);
-          return true;
-        },
-        [&] {
-          // seq_cst loads: step (3) of the wake-up protocol (wait.h), against publish_cell().
-          const std::size_t pos = dequeue_pos_.load(std::memory_order_seq_cst);
-          const std::size_t seq = cells_[pos & mask_].seq.load(std::memory_order_seq_cst);
-          return distance(seq, full_seq(pos)) >= 0 || closed_.load(std::memory_order_seq_cst);
-        });
-    return got;
+  [[nodiscard]] bool pushable_seq_cst() const noexcept {
+    const std::size_t pos = enqueue_pos_.load(std::memory_order_seq_cst);
+    return distance(cells_[pos & mask_].seq.load(std::memory_order_seq_cst), free_seq(pos)) >= 0;
   }
-
-  // Any thread. Later pushes fail; blocked push() and pop() calls wake up. Idempotent. A push
-  // racing with close() may or may not be delivered (it returns true only if it went in).
-  void close() noexcept {
-    closed_.store(true, std::memory_order_seq_cst);  // seq_cst: read by the ready() probes
-    not_empty_.wake_all();
-    not_full_.wake_all();
-  }
-  [[nodiscard]] bool is_closed() const noexcept { return closed_.load(std::memory_order_acquire); }
 
   // Any thread. Claimed positions at some recent moment, in [0, capacity()].
   [[nodiscard]] std::size_t size_approx() const noexcept {
@@ -205,11 +179,6 @@ class MpmcRing {
     return tail >= head ? std::min(tail - head, capacity_) : 0;
   }
   [[nodiscard]] std::size_t capacity() const noexcept { return capacity_; }
-  [[nodiscard]] WaitMode wait_mode() const noexcept { return mode_; }
-  // Any thread. Threads parked (asleep) in push() or pop() right now; for tests and diagnostics.
-  [[nodiscard]] std::size_t parked_approx() const noexcept {
-    return std::size_t{not_empty_.waiters_approx()} + std::size_t{not_full_.waiters_approx()};
-  }
 
  private:
   // storage is raw: an item is constructed in it by push and destroyed by pop (seq says which).
@@ -225,80 +194,43 @@ class MpmcRing {
 
   T* item(std::size_t pos) noexcept { return std::launder(reinterpret_cast<T*>(cells_[pos & mask_].storage)); }
 
-  bool try_emplace_from(T& value) {
-    if (closed_.load(std::memory_order_acquire)) return false;  // acquire: pairs with close()
-    std::size_t pos = enqueue_pos_.load(std::memory_order_relaxed);
-    Cell* cell = nullptr;
-    for (;;) {
-      cell = &cells_[pos & mask_];
-      // acquire: pairs with release_cell() of the previous lap (see try_push_batch()).
-      const std::ptrdiff_t dif = distance(cell->seq.load(std::memory_order_acquire), free_seq(pos));
-      if (dif == 0) {
-        // relaxed: claim only.
-        if (enqueue_pos_.compare_exchange_weak(pos, pos + 1, std::memory_order_relaxed, std::memory_order_relaxed)) {
-          break;
-        }
-      } else if (dif < 0) {
-        return false;  // full
-      } else {
-        pos = enqueue_pos_.load(std::memory_order_relaxed);
-      }
-    }
-    ::new (static_cast<void*>(cell->storage)) T(std::move(value));
-    publish_cell(pos);
-    if (protocol_ != detail::Protocol::kSpin) not_empty_.notify_one(protocol_);  // step (b)/(c)
-    return true;
-  }
-
-  bool blocking_push(T& value) {
-    bool pushed = false;
-    spin_then_park(
-        protocol_, not_full_,
-        [&] {
-          if (try_emplace_from(value)) return pushed = true;
-          return closed_.load(std::memory_order_acquire);  // acquire: pairs with close()
-        },
-        [&] {
-          // seq_cst loads: step (3) of the wake-up protocol, against release_cell().
-          const std::size_t pos = enqueue_pos_.load(std::memory_order_seq_cst);
-          const std::size_t seq = cells_[pos & mask_].seq.load(std::memory_order_seq_cst);
-          return distance(seq, free_seq(pos)) >= 0 || closed_.load(std::memory_order_seq_cst);
-        });
-    return pushed;
-  }
-
+  // Step (a); the shell then notifies (steps (b)/(c)).
   void publish_cell(std::size_t pos) noexcept {
-    if (protocol_ != detail::Protocol::kSeqCst) {
+    if (protocol_ != Protocol::kSeqCst) {
       // release: pairs with the consumers' acquire loads of seq. kSpin: nobody parks;
-      // kAsymmetric: step (a), ordered before (b) by a parking consumer's heavy barrier (wait.h).
+      // kAsymmetric: ordered before (b) by a parking consumer's heavy barrier (wait.h).
       cells_[pos & mask_].seq.store(full_seq(pos), std::memory_order_release);
       return;
     }
-    // Step (a), seq_cst (xchg on x86): the release half pairs with the consumers' acquire loads
-    // of seq; S orders it before the notifier's load of the waiter count (wait.h).
+    // seq_cst (xchg on x86): the release half pairs with the consumers' acquire loads of seq; S
+    // orders it before the notifier's load of the waiter count (wait.h).
     cells_[pos & mask_].seq.exchange(full_seq(pos), std::memory_order_seq_cst);
   }
   void release_cell(std::size_t pos) noexcept {
-    if (protocol_ != detail::Protocol::kSeqCst) {
+    if (protocol_ != Protocol::kSeqCst) {
       // release: pairs with the producers' acquire loads of seq, ordering our move out before
-      // their construction (kAsymmetric: step (a), as in publish_cell()).
+      // their construction (kAsymmetric: as in publish_cell()).
       cells_[pos & mask_].seq.store(free_seq(pos + capacity_), std::memory_order_release);
       return;
     }
-    // Step (a) for producers parked in push(), seq_cst: the release half as above.
+    // For producers parked in push(), seq_cst: the release half as above.
     cells_[pos & mask_].seq.exchange(free_seq(pos + capacity_), std::memory_order_seq_cst);
   }
 
   const std::size_t capacity_;
   const std::size_t mask_;
-  const WaitMode mode_;
-  const detail::Protocol protocol_;  // from mode_ (wait.h)
+  const Protocol protocol_;
   const std::unique_ptr<Cell[]> cells_;
   alignas(kCacheLineBytes) std::atomic<std::size_t> enqueue_pos_{0};  // producers' claims
   alignas(kCacheLineBytes) std::atomic<std::size_t> dequeue_pos_{0};  // consumers' claims
-  alignas(kCacheLineBytes) std::atomic<bool> closed_{false};
-  alignas(kCacheLineBytes) ParkingSpot not_empty_;  // consumers park here
-  alignas(kCacheLineBytes) ParkingSpot not_full_;   // producers park here
 };
+
+}  // namespace detail
+
+// The ring (members and threading: BlockingRing, blocking_ring.h): every member from any number
+// of threads at once. Items of one producer come out in the order it pushed them (to every
+// consumer: each sees an increasing subsequence).
+template <typename T, RoleChecks kChecks = kDefaultRoleChecks>
+using MpmcRing = BlockingRing<detail::MpmcCore<T>, kChecks>;
 
 }  // namespace xacktr::runtime

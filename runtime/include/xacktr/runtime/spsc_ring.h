@@ -1,5 +1,6 @@
 // Bounded lock-free single-producer / single-consumer ring with batch operations and blocking
-// (spin-then-park) push/pop. Protocol, orderings and measured numbers: docs/runtime-rings.md.
+// (spin-then-park) push/pop: SpscRing<T>, the shell of blocking_ring.h over SpscCore<T>.
+// Protocol, orderings and measured numbers: docs/runtime-rings.md.
 //
 // Layout: head_ (consumer-written) and tail_ (producer-written) are monotonically increasing
 // 64-bit positions (slot = position & mask), each on its own cache line next to the owner's
@@ -20,54 +21,51 @@
 #include <type_traits>
 #include <utility>
 
+#include "xacktr/runtime/blocking_ring.h"
 #include "xacktr/runtime/wait.h"
 
 namespace xacktr::runtime {
 
-// Threading: try_push(), try_push_batch() and push() only from the single producer thread;
-// try_pop(), try_pop_batch() and pop() only from the single consumer thread (each role may move
-// between threads only with a happens-before hand-over, e.g. a thread join); close(),
-// is_closed(), size_approx(), capacity(), wait_mode() and parked_approx() from any thread. Construction and destruction
-// while no other thread uses the ring; the destructor destroys the items still inside.
+namespace detail {
+
+// The bare SPSC queue: slots and the two indices, publications with the protocol's ordering
+// (step (a) of wait.h); no closing, no waiting (BlockingRing's). Producer members: try_push,
+// try_push_batch, pushable_seq_cst; consumer members: try_pop, try_pop_batch, poppable_seq_cst.
 template <typename T>
-class SpscRing {
+class SpscCore {
   static_assert(std::is_nothrow_move_constructible_v<T>, "SpscRing<T>: T must be nothrow move-constructible");
   static_assert(std::is_nothrow_move_assignable_v<T>, "SpscRing<T>: T must be nothrow move-assignable");
   static_assert(std::is_nothrow_destructible_v<T>, "SpscRing<T>: T must be nothrow destructible");
 
  public:
   using value_type = T;
+  static constexpr const char* kName = "SpscRing";
+  static constexpr bool kSingleProducer = true;
+  static constexpr bool kSingleConsumer = true;
 
-  // `capacity` items, rounded up to a power of two. Throws Error(kInvalidArgument) when it is 0
-  // or above detail::kMaxRingCapacity (2^30). `mode`: what blocking push()/pop() do after
-  // spinning, and what every publication costs (wait.h).
-  explicit SpscRing(std::size_t capacity, WaitMode mode = WaitMode::kPark)
-      : capacity_(detail::checked_ring_capacity(capacity, "SpscRing")),
-        mask_(capacity_ - 1),
-        mode_(mode),
-        protocol_(detail::protocol_for(mode)),
-        slots_(std::make_unique<Slot[]>(capacity_)) {}
-  ~SpscRing() {
+  SpscCore(std::size_t capacity, Protocol protocol)
+      : capacity_(capacity), mask_(capacity - 1), protocol_(protocol), slots_(std::make_unique<Slot[]>(capacity)) {}
+  ~SpscCore() {
     const std::size_t head = head_.load(std::memory_order_relaxed);  // no concurrent user any more
     const std::size_t tail = tail_.load(std::memory_order_relaxed);
     for (std::size_t pos = head; pos != tail; ++pos) item(pos)->~T();
   }
-  SpscRing(const SpscRing&) = delete;
-  SpscRing& operator=(const SpscRing&) = delete;
+  SpscCore(const SpscCore&) = delete;
+  SpscCore& operator=(const SpscCore&) = delete;
 
-  // Producer. Moves (or copies) `value` in and returns true; returns false, leaving `value`
-  // untouched, when the ring is full or closed.
-  bool try_push(T&& value) { return try_emplace_from(value); }
-  bool try_push(const T& value) requires std::is_copy_constructible_v<T> {
-    T copy(value);
-    return try_emplace_from(copy);
+  bool try_push(T& value) {
+    const std::size_t tail = tail_.load(std::memory_order_relaxed);  // own index
+    if (tail - cached_head_ == capacity_) {
+      cached_head_ = head_.load(std::memory_order_acquire);  // acquire: as in try_push_batch()
+      if (tail - cached_head_ == capacity_) return false;
+    }
+    ::new (static_cast<void*>(&slots_[tail & mask_])) T(std::move(value));
+    publish_tail(tail + 1);
+    return true;
   }
 
-  // Producer. Moves values[0, n) in for the largest n that fits and returns n (0 when full or
-  // closed); values[n, size) are untouched. One publication for the whole batch.
   std::size_t try_push_batch(std::span<T> values) {
-    if (values.empty() || closed_.load(std::memory_order_acquire)) return 0;  // acquire: pairs with close()
-    const std::size_t tail = tail_.load(std::memory_order_relaxed);           // own index
+    const std::size_t tail = tail_.load(std::memory_order_relaxed);  // own index
     std::size_t free = capacity_ - (tail - cached_head_);
     if (free < values.size()) {
       // acquire: pairs with the consumer's publication of head_, so its moves out of the slots
@@ -89,7 +87,6 @@ class SpscRing {
     return n;
   }
 
-  // Consumer. Moves the oldest item into `out` and returns true; false when empty.
   bool try_pop(T& out) {
     const std::size_t head = head_.load(std::memory_order_relaxed);  // own index
     if (head == cached_tail_) {
@@ -105,9 +102,7 @@ class SpscRing {
     return true;
   }
 
-  // Consumer. Moves up to out.size() of the oldest items into out[0, n) and returns n.
   std::size_t try_pop_batch(std::span<T> out) {
-    if (out.empty()) return 0;
     const std::size_t head = head_.load(std::memory_order_relaxed);  // own index
     std::size_t avail = cached_tail_ - head;
     if (avail < out.size()) {
@@ -131,44 +126,14 @@ class SpscRing {
     return n;
   }
 
-  // Producer. Waits (spin, then park) while full; returns false, leaving `value` untouched, once
-  // the ring is closed (also when it was closed while waiting).
-  bool push(T&& value) { return blocking_push(value); }
-  bool push(const T& value) requires std::is_copy_constructible_v<T> {
-    T copy(value);
-    return blocking_push(copy);
+  // The ready() probes, step (3) of the wake-up protocol: seq_cst loads, against the other
+  // side's publication.
+  [[nodiscard]] bool poppable_seq_cst() const noexcept {
+    return tail_.load(std::memory_order_seq_cst) != head_.load(std::memory_order_relaxed);
   }
-
-  // Consumer. Waits (spin, then park) while empty; returns false only when the ring is closed and
-  // empty: every item whose push happened before close() is still delivered.
-  bool pop(T& out) {
-    bool got = false;
-    spin_then_park(
-        protocol_, not_empty_,
-        [&] {
-          if (try_pop(out)) return got = true;
-          // acquire: pairs with close(); pushes that happened before close() are then visible
-          // to the final try_pop.
-          if (!closed_.load(std::memory_order_acquire)) return false;
-          got = try_pop(out);
-          return true;
-        },
-        [&] {
-          // seq_cst loads: step (3) of the wake-up protocol (wait.h), against publish_tail().
-          return tail_.load(std::memory_order_seq_cst) != head_.load(std::memory_order_relaxed) ||
-                 closed_.load(std::memory_order_seq_cst);
-        });
-    return got;
+  [[nodiscard]] bool pushable_seq_cst() const noexcept {
+    return tail_.load(std::memory_order_relaxed) - head_.load(std::memory_order_seq_cst) < capacity_;
   }
-
-  // Any thread. Later pushes fail; blocked push() and pop() calls wake up. Idempotent. A push
-  // racing with close() may or may not be delivered (it returns true only if it went in).
-  void close() noexcept {
-    closed_.store(true, std::memory_order_seq_cst);  // seq_cst: read by the ready() probes
-    not_empty_.wake_all();
-    not_full_.wake_all();
-  }
-  [[nodiscard]] bool is_closed() const noexcept { return closed_.load(std::memory_order_acquire); }
 
   // Any thread. Items inside at some recent moment, in [0, capacity()].
   [[nodiscard]] std::size_t size_approx() const noexcept {
@@ -177,11 +142,6 @@ class SpscRing {
     return tail >= head ? std::min(tail - head, capacity_) : 0;
   }
   [[nodiscard]] std::size_t capacity() const noexcept { return capacity_; }
-  [[nodiscard]] WaitMode wait_mode() const noexcept { return mode_; }
-  // Any thread. Threads parked (asleep) in push() or pop() right now; for tests and diagnostics.
-  [[nodiscard]] std::size_t parked_approx() const noexcept {
-    return std::size_t{not_empty_.waiters_approx()} + std::size_t{not_full_.waiters_approx()};
-  }
 
  private:
   struct Slot {
@@ -190,66 +150,33 @@ class SpscRing {
 
   T* item(std::size_t pos) noexcept { return std::launder(reinterpret_cast<T*>(slots_[pos & mask_].bytes)); }
 
-  bool try_emplace_from(T& value) {
-    if (closed_.load(std::memory_order_acquire)) return false;       // acquire: pairs with close()
-    const std::size_t tail = tail_.load(std::memory_order_relaxed);  // own index
-    if (tail - cached_head_ == capacity_) {
-      cached_head_ = head_.load(std::memory_order_acquire);  // acquire: as in try_push_batch()
-      if (tail - cached_head_ == capacity_) return false;
-    }
-    ::new (static_cast<void*>(&slots_[tail & mask_])) T(std::move(value));
-    publish_tail(tail + 1);
-    return true;
-  }
-
-  bool blocking_push(T& value) {
-    bool pushed = false;
-    spin_then_park(
-        protocol_, not_full_,
-        [&] {
-          if (try_emplace_from(value)) return pushed = true;
-          return closed_.load(std::memory_order_acquire);  // acquire: pairs with close()
-        },
-        [&] {
-          // seq_cst loads: step (3) of the wake-up protocol, against publish_head().
-          return tail_.load(std::memory_order_relaxed) - head_.load(std::memory_order_seq_cst) < capacity_ ||
-                 closed_.load(std::memory_order_seq_cst);
-        });
-    return pushed;
-  }
-
+  // Step (a); the shell then notifies (steps (b)/(c)).
   void publish_tail(std::size_t tail) noexcept {
-    if (protocol_ == detail::Protocol::kSeqCst) {
-      // Step (a), seq_cst (an xchg on x86): the release half pairs with the consumer's acquire
-      // loads of tail_; the total order S is what the portable wake-up protocol needs against a
-      // consumer parking in pop().
+    if (protocol_ == Protocol::kSeqCst) {
+      // seq_cst (an xchg on x86): the release half pairs with the consumer's acquire loads of
+      // tail_; the total order S is what the portable wake-up protocol needs against a consumer
+      // parking in pop().
       tail_.exchange(tail, std::memory_order_seq_cst);
     } else {
       // release: pairs with the consumer's acquire loads of tail_ (the items are constructed
-      // before). kAsymmetric: step (a); a parking consumer's heavy barrier orders it before (b).
+      // before). kAsymmetric: a parking consumer's heavy barrier orders it before (b).
       tail_.store(tail, std::memory_order_release);
-      if (protocol_ == detail::Protocol::kSpin) return;  // nobody ever parks on this ring
     }
-    not_empty_.notify_one(protocol_);  // step (b)/(c)
   }
   void publish_head(std::size_t head) noexcept {
-    if (protocol_ == detail::Protocol::kSeqCst) {
-      // Step (a), seq_cst: as above, for a producer parked in push().
-      head_.exchange(head, std::memory_order_seq_cst);
+    if (protocol_ == Protocol::kSeqCst) {
+      head_.exchange(head, std::memory_order_seq_cst);  // as above, for a producer parked in push()
     } else {
       // release: pairs with the producer's acquire loads of head_ (the items were moved out and
-      // destroyed before). kAsymmetric: step (a), as in publish_tail().
+      // destroyed before). kAsymmetric: as in publish_tail().
       head_.store(head, std::memory_order_release);
-      if (protocol_ == detail::Protocol::kSpin) return;
     }
-    not_full_.notify_one(protocol_);  // step (b)/(c)
   }
 
   // Read-only after construction (shared by both sides).
   const std::size_t capacity_;
   const std::size_t mask_;
-  const WaitMode mode_;
-  const detail::Protocol protocol_;  // from mode_ (wait.h)
+  const Protocol protocol_;
   const std::unique_ptr<Slot[]> slots_;
   // Producer's line: its published position and its private copy of head_.
   alignas(kCacheLineBytes) std::atomic<std::size_t> tail_{0};
@@ -257,10 +184,16 @@ class SpscRing {
   // Consumer's line.
   alignas(kCacheLineBytes) std::atomic<std::size_t> head_{0};
   std::size_t cached_tail_ = 0;
-  // Written once by close(); read on every push.
-  alignas(kCacheLineBytes) std::atomic<bool> closed_{false};
-  alignas(kCacheLineBytes) ParkingSpot not_empty_;  // the consumer parks here
-  alignas(kCacheLineBytes) ParkingSpot not_full_;   // the producer parks here
 };
+
+}  // namespace detail
+
+// The ring (members and threading: BlockingRing, blocking_ring.h). Threading: try_push(),
+// try_push_batch() and push() only from the single producer thread; try_pop(), try_pop_batch()
+// and pop() only from the single consumer thread (each role may move between threads only with
+// a happens-before hand-over, e.g. a thread join; RoleChecks::kOn aborts when two threads hold
+// one at once).
+template <typename T, RoleChecks kChecks = kDefaultRoleChecks>
+using SpscRing = BlockingRing<detail::SpscCore<T>, kChecks>;
 
 }  // namespace xacktr::runtime
