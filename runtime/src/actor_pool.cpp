@@ -73,6 +73,9 @@ void ActorPool::reset_env(int i, std::uint8_t* target) {
   auto& visits = visits_[static_cast<std::size_t>(i)];
   visits.clear();
   visits.visit(env);
+  // A reset_fn may start the episode in a state past some milestones (an expert state): those
+  // are not this episode's.
+  counters_[static_cast<std::size_t>(i)].start_milestones = emu::reached_milestones(env);
   copy_observation(i, target);
 }
 
@@ -101,7 +104,7 @@ void ActorPool::step_slice(int thread, std::span<const int> actions, std::uint8_
                               .length_steps = c.episode_length,
                               .truncated = r.truncated,
                               .cells_visited = visits_[u].count(),
-                              .milestones = emu::reached_milestones(*envs_[u])};
+                              .milestones = emu::reached_milestones(*envs_[u]) & ~c.start_milestones};
       ++c.episodes;
       c.episode_return = 0;
       c.episode_length = 0;
@@ -185,7 +188,11 @@ std::vector<ActorPool::EnvCounters> ActorPool::counters() const {
   out.reserve(counters_.size());
   for (std::size_t i = 0; i < counters_.size(); ++i) {
     const Counters& c = counters_[i];
-    out.push_back({c.episodes, c.episode_return, c.episode_length, visits_[i].keys()});
+    out.push_back({.episodes = c.episodes,
+                   .episode_return = c.episode_return,
+                   .episode_length = c.episode_length,
+                   .visited = visits_[i].keys(),
+                   .start_milestones = c.start_milestones});
   }
   return out;
 }
@@ -195,7 +202,10 @@ void ActorPool::set_counters(const std::vector<EnvCounters>& counters) {
   std::vector<VisitCounter> visits = visits_;
   for (std::size_t i = 0; i < counters.size(); ++i) visits[i].set_keys(counters[i].visited);
   for (std::size_t i = 0; i < counters.size(); ++i) {
-    counters_[i] = {counters[i].episodes, counters[i].episode_return, counters[i].episode_length};
+    counters_[i] = {.episodes = counters[i].episodes,
+                    .episode_return = counters[i].episode_return,
+                    .episode_length = counters[i].episode_length,
+                    .start_milestones = counters[i].start_milestones};
   }
   visits_ = std::move(visits);
   for (int i = 0; i < size(); ++i) copy_observation(i, obs_.data());

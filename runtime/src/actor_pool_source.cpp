@@ -75,7 +75,8 @@ void ActorPoolSource::collect(Rollout& r, ActingPolicy& policy, std::int64_t fra
 }
 
 // Layout (docs/training.md, TRUN): u32 env count; per env its episode counters, visited places
-// and snapshot blob; then, with expert state resets, one Rng per env.
+// and snapshot blob; then, with expert state resets, one Rng per env; then per env a u32, the
+// milestones at its episode's start (TRUN 5; a TRUN 4 state ends before them: none).
 void ActorPoolSource::save_state(ByteWriter& w) const {
   w.put(static_cast<std::uint32_t>(pool_->size()));
   const std::vector<ActorPool::EnvCounters> counters = pool_->counters();
@@ -93,6 +94,7 @@ void ActorPoolSource::save_state(ByteWriter& w) const {
     w.put_bytes(snap);
   }
   for (const auto& rng : reset_rngs_) put_rng(w, rng);
+  for (const auto& c : counters) w.put(c.start_milestones);
 }
 
 void ActorPoolSource::load_state(ByteReader& r) {
@@ -118,6 +120,9 @@ void ActorPoolSource::load_state(ByteReader& r) {
   std::vector<Rng> rngs;
   rngs.reserve(reset_rngs_.size());
   for (std::size_t i = 0; i < reset_rngs_.size(); ++i) rngs.push_back(get_rng(r));
+  if (r.remaining() > 0) {  // TRUN 5 and later
+    for (auto& c : counters) c.start_milestones = r.get<std::uint32_t>();
+  }
   pool_->set_counters(counters);
   reset_rngs_ = std::move(rngs);
 }

@@ -18,10 +18,11 @@ namespace xacktr::runtime::detail {
 
 // Version 2 added the per-env visited rooms/cells (EpisodeRecord::cells_visited), version 3 the
 // optimizer's name before its state (version 2 is K-FAC's), version 4 the rank count of a
-// data-parallel run before the source state (1 for one process; older versions are 1). Trainer
-// resume reads versions 2..this; load_run_model (parameters only, which sit at the same place in
-// every version) reads 1..this.
-inline constexpr std::uint32_t kRunStateVersion = 4;
+// data-parallel run before the source state (1 for one process; older versions are 1), version
+// 5 each env's milestones at its episode's start after the source state's reset generators
+// (older versions: none; actor_pool_source.cpp). Trainer resume reads versions 2..this;
+// load_run_model (parameters only, which sit at the same place in every version) reads 1..this.
+inline constexpr std::uint32_t kRunStateVersion = 5;
 inline constexpr std::uint32_t kOldestResumableVersion = 2;
 inline constexpr std::uint32_t kOldestModelVersion = 1;
 inline constexpr std::size_t kReturnWindow = 100;

@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "fake_env.h"
+#include "room_env.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/hash.h"
 #include "xacktr/core/rng.h"
@@ -165,6 +166,49 @@ TEST(ActorPool, RejectsBadActionsAndEmptyPools) {
   std::vector<int> short_list = {0};
   EXPECT_THROW(pool.step(short_list), Error);
   EXPECT_THROW(ActorPool({}, {}), Error);
+}
+
+// An episode's milestones are those it reached itself: one that a reset_fn starts in a state
+// past both (an expert state reset past the key) reports none, also after its counters went
+// through counters() / set_counters() as in a checkpoint.
+TEST(ActorPool, MilestonesReachedBeforeTheEpisodeStartAreNotItsOwn) {
+  auto rooms_envs = [] {
+    std::vector<std::unique_ptr<emu::Env>> envs;
+    envs.push_back(std::make_unique<testing::RoomEnv>(testing::RoomEnv::cycle(1, 8, 40), 9));
+    return envs;
+  };
+  testing::RoomEnv past(testing::RoomEnv::cycle(1, 8, 40), 9);
+  past.reset(0);
+  for (int s = 0; s < 7; ++s) (void)past.step(0);  // rooms 0..7 seen: both milestones
+  const std::vector<std::uint8_t> snapshot = past.snapshot();
+  auto run_to_end = [](ActorPool& pool, int steps) {
+    std::vector<EpisodeRecord> ended;
+    for (int s = 0; s < steps; ++s) {
+      pool.step(std::vector<int>{0});
+      for (const auto& e : pool.take_finished_episodes()) ended.push_back(e);
+    }
+    return ended;
+  };
+  ActorPool plain(rooms_envs(), {.threads = 0});
+  const auto own = run_to_end(plain, 9);
+  ASSERT_EQ(own.size(), 1U);
+  EXPECT_EQ(own[0].milestones, 0b11U);
+
+  const auto from_past = [&](int, emu::Env& env, std::uint64_t) { env.restore(snapshot); };
+  ActorPool started_past(rooms_envs(), {.threads = 0, .reset_fn = from_past});
+  const auto ended = run_to_end(started_past, 2);  // steps 8 and 9: the episode ends
+  ASSERT_EQ(ended.size(), 1U);
+  EXPECT_EQ(ended[0].milestones, 0U);
+
+  // Mid-episode, the counters carry the start's milestones to another pool.
+  (void)run_to_end(started_past, 1);
+  ActorPool resumed(rooms_envs(), {.threads = 0, .reset_fn = from_past});
+  resumed.env(0).restore(started_past.env(0).snapshot());
+  resumed.set_counters(started_past.counters());
+  EXPECT_EQ(resumed.counters()[0].start_milestones, 0b11U);
+  const auto after = run_to_end(resumed, 1);
+  ASSERT_EQ(after.size(), 1U);
+  EXPECT_EQ(after[0].milestones, 0U);
 }
 
 }  // namespace

@@ -101,6 +101,28 @@ TEST(Trainer, ResumeFromCheckpointContinuesBitForBit) {
   std::filesystem::remove_all(first.out_dir);
 }
 
+// A TRUN version 4 checkpoint (no per-env start milestones at the end) still resumes bit for bit.
+TEST(Trainer, AVersion4CheckpointResumesWithoutStartMilestones) {
+  const auto straight_config = small_config("v4-straight", kUpdates);
+  const auto straight = train(straight_config, true);
+  auto first = small_config("v4-resumed", kUpdates / 2);
+  (void)train(first, true);
+  const auto path = first.out_dir / "checkpoint.xckpt";
+  const std::vector<std::uint8_t> v5 = read_file(path);
+  const OpenedFormat opened = open_format(v5, "checkpoint", {.kind = "TRUN", .version = 5});
+  const std::size_t tail = static_cast<std::size_t>(first.num_envs) * sizeof(std::uint32_t);
+  std::vector<std::uint8_t> v4;
+  const std::size_t at = begin_format(v4, "TRUN", 4, opened.header.content_hash);
+  v4.insert(v4.end(), opened.payload.begin(), opened.payload.end() - static_cast<std::ptrdiff_t>(tail));
+  finish_format(v4, at);
+  write_file_atomic(path, v4);
+  auto second = small_config("v4-resumed-second", kUpdates);
+  second.out_dir = first.out_dir;
+  EXPECT_TRUE(train(second, true, /*resume=*/true) == straight);
+  std::filesystem::remove_all(straight_config.out_dir);
+  std::filesystem::remove_all(first.out_dir);
+}
+
 // Env i: episodes of 17 + 2i raw steps (9..12 agent steps at frame skip 2, so they straddle the
 // rollouts of 5 and the checkpoint) that walk rooms 0..7, 3 raw steps each.
 TrainerHooks room_hooks(std::vector<EpisodeRecord>* episodes) {

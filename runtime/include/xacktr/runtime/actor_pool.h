@@ -103,6 +103,9 @@ class ActorPool {
     double episode_return = 0;
     int episode_length = 0;
     std::vector<std::uint32_t> visited;  // VisitCounter::keys() of the current episode
+    // emu::reached_milestones right after the current episode's reset: EpisodeRecord::milestones
+    // counts only the others (a reset_fn may start past some).
+    std::uint32_t start_milestones = 0;
   };
   [[nodiscard]] std::vector<EnvCounters> counters() const;
   // What env i's visit counter counts, and its key range (checkpoint validation).
@@ -130,6 +133,7 @@ class ActorPool {
     std::int64_t episodes = 0;
     double episode_return = 0;
     int episode_length = 0;
+    std::uint32_t start_milestones = 0;
   };
   std::vector<Counters> counters_;
   std::vector<VisitCounter> visits_;             // per env

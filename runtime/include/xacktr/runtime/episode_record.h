@@ -15,7 +15,8 @@ struct EpisodeRecord {
   // (VisitCounter, visit_counter.h; 0 for an env with neither).
   int cells_visited = 0;
   // Bit m: the episode reached milestone m of its env (EnvSpec::milestones, read after its last
-  // step; emu::reached_milestones).
+  // step; emu::reached_milestones), and had not at its start (an expert state reset may start
+  // past some: those are not counted).
   std::uint32_t milestones = 0;
   // The run's frame counter when the episode ended: all envs' raw frames acted so far. Filled in
   // by an ExperienceSource; 0 from a bare ActorPool.
