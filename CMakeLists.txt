@@ -63,7 +63,7 @@ endif()
 # Modules, lowest first: each depends only on those above it.
 add_subdirectory(core)
 add_subdirectory(emu)
-foreach(module_dir roms-free-levels nn kfac expert metrics runtime)
+foreach(module_dir roms-free-levels nn kfac expert rings metrics runtime)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module_dir}/CMakeLists.txt)
     add_subdirectory(${module_dir})
   endif()

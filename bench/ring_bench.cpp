@@ -1,5 +1,5 @@
-// Lock-free rings (runtime/spsc_ring.h, mpmc_ring.h, buffer_pool.h) against the usual queues, side
-// by side in one run (docs/runtime-rings.md):
+// Lock-free rings (rings/spsc_ring.h, mpmc_ring.h; runtime/buffer_pool.h) against the usual
+// queues, side by side in one run (docs/runtime-rings.md):
 //
 //   1. ring throughput (ring_bench_throughput.cpp): 8-byte items, 1 producer thread + 1 consumer
 //      thread, million messages/s, in peer groups: spinning waits, blocking waits, batches, MPMC;
@@ -24,7 +24,7 @@
 #include <thread>
 
 #include "ring_bench_harness.h"
-#include "xacktr/runtime/wait.h"
+#include "xacktr/rings/wait.h"
 
 namespace {
 
@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
       "%d rounds, each round runs every candidate once (interleaved, so load changes hit all alike);\n"
       "kPark protocol: %s\n",
       std::thread::hardware_concurrency(), load1, o.runs,
-      xacktr::runtime::detail::heavy_barrier_available()
+      xacktr::rings::detail::heavy_barrier_available()
           ? "release publications + membarrier before parking (asymmetric)"
           : "seq_cst publications (membarrier unavailable: same as kParkPortable)");
 

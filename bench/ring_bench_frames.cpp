@@ -20,9 +20,9 @@
 #include <vector>
 
 #include "ring_bench_harness.h"
+#include "xacktr/rings/mpmc_ring.h"
+#include "xacktr/rings/spsc_ring.h"
 #include "xacktr/runtime/buffer_pool.h"
-#include "xacktr/runtime/mpmc_ring.h"
-#include "xacktr/runtime/spsc_ring.h"
 
 #if defined(XACKTR_HAVE_READERWRITERQUEUE)
 #include <readerwriterqueue/readerwriterqueue.h>
@@ -34,10 +34,10 @@
 namespace ring_bench {
 namespace {
 
+using xacktr::rings::MpmcRing;
+using xacktr::rings::SpscRing;
+using xacktr::rings::WaitMode;
 using xacktr::runtime::FramePool;
-using xacktr::runtime::MpmcRing;
-using xacktr::runtime::SpscRing;
-using xacktr::runtime::WaitMode;
 
 constexpr std::size_t kFrameBytes = 84 * 84 * 4;
 const char* const kLimitGroup = "limits: the same bytes per frame, the same pool (ratio to the two-thread limit)";

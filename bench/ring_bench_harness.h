@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "bench_timing.h"
-#include "xacktr/runtime/wait.h"
+#include "xacktr/rings/wait.h"
 
 namespace ring_bench {
 
@@ -40,7 +40,7 @@ struct Backoff {
   int failures = 0;
   void operator()() {
     if (++failures < 64) {
-      xacktr::runtime::cpu_relax();
+      xacktr::rings::cpu_relax();
     } else {
       std::this_thread::yield();
     }
@@ -73,7 +73,7 @@ inline double run_pair(const std::function<void()>& produce, const std::function
   auto wrap = [&](const std::function<void()>& body, double& cpu_seconds) {
     return [&ready, &go, &body, &cpu_seconds] {
       ready.fetch_add(1);
-      while (!go.load(std::memory_order_acquire)) xacktr::runtime::cpu_relax();  // acquire: pairs with the go store
+      while (!go.load(std::memory_order_acquire)) xacktr::rings::cpu_relax();  // acquire: pairs with the go store
       const double begin = thread_cpu_seconds();
       body();
       cpu_seconds = thread_cpu_seconds() - begin;

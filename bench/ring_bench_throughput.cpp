@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "ring_bench_harness.h"
-#include "xacktr/runtime/mpmc_ring.h"
-#include "xacktr/runtime/spsc_ring.h"
+#include "xacktr/rings/mpmc_ring.h"
+#include "xacktr/rings/spsc_ring.h"
 
 #if defined(XACKTR_HAVE_READERWRITERQUEUE)
 #include <readerwriterqueue/readerwritercircularbuffer.h>
@@ -28,9 +28,9 @@
 namespace ring_bench {
 namespace {
 
-using xacktr::runtime::MpmcRing;
-using xacktr::runtime::SpscRing;
-using xacktr::runtime::WaitMode;
+using xacktr::rings::MpmcRing;
+using xacktr::rings::SpscRing;
+using xacktr::rings::WaitMode;
 
 const char* const kSpinGroup = "SPSC, spinning waits: try_* + the common backoff (the waiting thread keeps its core)";
 const char* const kBlockGroup = "SPSC, blocking waits: the waiting thread sleeps in the kernel";

@@ -6,7 +6,7 @@ target_compile_definitions(xacktr_test_support PRIVATE XACKTR_SOURCE_DIR="${PROJ
 # One executable per module folder; a module's tests link that module (and what it pulls in).
 xacktr_add_test_dir(core DEPS xacktr::core)
 xacktr_add_test_dir(emu DEPS xacktr::emu)
-foreach(module nn kfac expert metrics runtime)
+foreach(module nn kfac expert rings metrics runtime)
   if(TARGET xacktr::${module})
     xacktr_add_test_dir(${module} DEPS xacktr::${module})
   endif()

@@ -13,7 +13,7 @@
 #include "xacktr/core/error.h"
 #include "xacktr/core/log.h"
 #include "xacktr/metrics/dds_entity.h"
-#include "xacktr/runtime/mpmc_ring.h"
+#include "xacktr/rings/mpmc_ring.h"
 
 namespace xacktr::metrics {
 
@@ -83,7 +83,7 @@ struct Exporter::Impl {
   }
 
   ExporterOptions options;
-  runtime::MpmcRing<SampleData> ring;
+  rings::MpmcRing<SampleData> ring;
   std::optional<DdsWriters> dds;  // empty when DDS could not start; destroyed with Impl
   bool available = false;         // dds.has_value(), set before the exporter thread starts
   std::atomic<std::uint64_t> published{0};

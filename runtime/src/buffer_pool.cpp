@@ -19,9 +19,9 @@ namespace {
 std::size_t checked_stride(std::size_t frame_count, std::size_t frame_bytes) {
   if (frame_count == 0) throw_invalid_argument("FramePool: frame_count must be at least 1");
   if (frame_bytes == 0) throw_invalid_argument("FramePool: frame_bytes must be at least 1");
-  if (frame_count > detail::kMaxRingCapacity) {
+  if (frame_count > rings::detail::kMaxRingCapacity) {
     throw_invalid_argument("FramePool: frame_count " + std::to_string(frame_count) + " exceeds the maximum " +
-                           std::to_string(detail::kMaxRingCapacity));
+                           std::to_string(rings::detail::kMaxRingCapacity));
   }
   const std::size_t max = std::numeric_limits<std::size_t>::max();
   if (frame_bytes > max - FramePool::kFrameAlignment ||

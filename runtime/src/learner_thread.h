@@ -18,10 +18,10 @@
 #include <vector>
 
 #include "busy_clock.h"
+#include "xacktr/rings/spsc_ring.h"
 #include "xacktr/runtime/expert_source.h"
 #include "xacktr/runtime/learner.h"
 #include "xacktr/runtime/parameter_channel.h"
-#include "xacktr/runtime/spsc_ring.h"
 #include "xacktr/runtime/trainer.h"
 
 namespace xacktr::runtime::detail {
@@ -75,9 +75,9 @@ class LearnerThread {
   Learner& learner_;
   ParameterChannel& channel_;
   ExpertFeed expert_;
-  SpscRing<int> full_{2};
-  SpscRing<int> free_{2};
-  SpscRing<UpdateOutcome> outcomes_{64};
+  rings::SpscRing<int> full_{2};
+  rings::SpscRing<int> free_{2};
+  rings::SpscRing<UpdateOutcome> outcomes_{64};
   BusyClock clock_;
   double idle_seconds_ = 0;  // written by the learner thread until the join
   std::exception_ptr failure_;

@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "xacktr/core/error.h"
+#include "xacktr/rings/mpmc_ring.h"
+#include "xacktr/rings/spsc_ring.h"
 #include "xacktr/runtime/buffer_pool.h"
-#include "xacktr/runtime/mpmc_ring.h"
-#include "xacktr/runtime/spsc_ring.h"
 
 namespace xacktr::runtime {
 namespace {
@@ -47,7 +47,7 @@ std::byte pattern(std::uint64_t serial, std::size_t offset) {
 TEST(FramePool, RejectsBadShapes) {
   EXPECT_NE(error_of([] { FramePool p(0, 16); }).find("frame_count"), std::string::npos);
   EXPECT_NE(error_of([] { FramePool p(4, 0); }).find("frame_bytes"), std::string::npos);
-  EXPECT_NE(error_of([] { FramePool p(detail::kMaxRingCapacity + 1, 1); }).find("exceeds"), std::string::npos);
+  EXPECT_NE(error_of([] { FramePool p(rings::detail::kMaxRingCapacity + 1, 1); }).find("exceeds"), std::string::npos);
   EXPECT_NE(error_of([] { FramePool p(1 << 20, std::size_t{1} << 60); }).find("overflow"), std::string::npos);
 }
 
@@ -121,8 +121,8 @@ TEST(FramePool, CloseWakesABlockedAcquireAndReleaseStillWorks) {
 // the bytes in place and releases the frame back to the pool (the return ring).
 TEST(FramePool, SpscPipelineReadsObservationsInPlace) {
   FramePool pool(4, kObservationBytes);
-  SpscRing<FramePool::Index> ring(4);
-  SpscRing<std::uint64_t> serials(4);  // the serial travels next to the index, for the check
+  rings::SpscRing<FramePool::Index> ring(4);
+  rings::SpscRing<std::uint64_t> serials(4);  // the serial travels next to the index, for the check
   std::thread producer([&] {
     for (std::uint64_t serial = 0; serial < kFrames; ++serial) {
       FramePool::Index index = 0;
@@ -155,7 +155,7 @@ TEST(FramePool, SpscPipelineReadsObservationsInPlace) {
 // Two producers, two consumers, frames carry their own header (producer, serial) in place.
 TEST(FramePool, MpmcPipelineNeverSharesAFrame) {
   FramePool pool(6, kObservationBytes);
-  MpmcRing<FramePool::Index> ring(8);
+  rings::MpmcRing<FramePool::Index> ring(8);
   constexpr int kProducers = 2;
   std::vector<std::thread> threads;
   for (int p = 0; p < kProducers; ++p) {

@@ -16,7 +16,7 @@
 // the actions sent to it, in order; so each env's trajectory is independent of the thread count
 // and of timing. Only which envs share a batch depends on timing.
 // Threading: constructor, reset(), send(), recv() and the destructor from one driving thread.
-// Work items travel through two MPMC rings (runtime/mpmc_ring.h): jobs (env, action) to the
+// Work items travel through two MPMC rings (rings/mpmc_ring.h): jobs (env, action) to the
 // workers, ready env ids back. An env's state is written only by the worker that popped its job
 // and read by the driver only after popping its id from the ready ring (each ring hand-over is
 // a release/acquire pair), so no env is touched by two threads at once.
@@ -31,8 +31,8 @@
 #include <vector>
 
 #include "xacktr/emu/env.h"
+#include "xacktr/rings/mpmc_ring.h"
 #include "xacktr/runtime/episode_record.h"
-#include "xacktr/runtime/mpmc_ring.h"
 
 namespace xacktr::runtime {
 
@@ -106,8 +106,8 @@ class AsyncEnvPool {
   std::vector<EnvState> state_;
   std::vector<Phase> phase_;  // driver only
   int in_flight_ = 0;         // queued + ready, driver only
-  MpmcRing<Job> jobs_;
-  MpmcRing<int> ready_;
+  rings::MpmcRing<Job> jobs_;
+  rings::MpmcRing<int> ready_;
   mutable std::mutex failure_mutex_;
   std::exception_ptr failure_;       // the first worker exception, under failure_mutex_
   std::atomic<bool> failed_{false};  // set (release) after failure_, before the rings close

@@ -19,7 +19,7 @@
 #include <memory>
 #include <span>
 
-#include "xacktr/runtime/mpmc_ring.h"
+#include "xacktr/rings/mpmc_ring.h"
 
 namespace xacktr::runtime {
 
@@ -83,7 +83,7 @@ class FramePool {
   std::byte* base_;
   // in_pool_[i] is 1 while frame i is on the free list (double-release detection).
   std::unique_ptr<std::atomic<std::uint8_t>[]> in_pool_;
-  MpmcRing<Index> free_;  // the return ring
+  rings::MpmcRing<Index> free_;  // the return ring
 };
 
 }  // namespace xacktr::runtime

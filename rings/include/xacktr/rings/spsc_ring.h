@@ -21,10 +21,10 @@
 #include <type_traits>
 #include <utility>
 
-#include "xacktr/runtime/blocking_ring.h"
-#include "xacktr/runtime/wait.h"
+#include "xacktr/rings/blocking_ring.h"
+#include "xacktr/rings/wait.h"
 
-namespace xacktr::runtime {
+namespace xacktr::rings {
 
 namespace detail {
 
@@ -196,4 +196,4 @@ class SpscCore {
 template <typename T, RoleChecks kChecks = kDefaultRoleChecks>
 using SpscRing = BlockingRing<detail::SpscCore<T>, kChecks>;
 
-}  // namespace xacktr::runtime
+}  // namespace xacktr::rings

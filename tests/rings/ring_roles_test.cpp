@@ -7,10 +7,10 @@
 #include <thread>
 #include <vector>
 
-#include "xacktr/runtime/mpmc_ring.h"
-#include "xacktr/runtime/spsc_ring.h"
+#include "xacktr/rings/mpmc_ring.h"
+#include "xacktr/rings/spsc_ring.h"
 
-namespace xacktr::runtime {
+namespace xacktr::rings {
 namespace {
 
 using CheckedSpsc = SpscRing<int, RoleChecks::kOn>;
@@ -84,4 +84,4 @@ TEST(RingRoles, MpmcRingsTakeManyProducersAndConsumersAtOnce) {
 }
 
 }  // namespace
-}  // namespace xacktr::runtime
+}  // namespace xacktr::rings

@@ -15,10 +15,10 @@
 
 #include "xacktr/core/error.h"
 #include "xacktr/core/rng.h"
-#include "xacktr/runtime/mpmc_ring.h"
-#include "xacktr/runtime/spsc_ring.h"
+#include "xacktr/rings/mpmc_ring.h"
+#include "xacktr/rings/spsc_ring.h"
 
-namespace xacktr::runtime {
+namespace xacktr::rings {
 namespace {
 
 template <template <typename> class Ring>
@@ -244,4 +244,4 @@ TYPED_TEST(RingContract, CopyPushLeavesTheSourceAlone) {
 }
 
 }  // namespace
-}  // namespace xacktr::runtime
+}  // namespace xacktr::rings

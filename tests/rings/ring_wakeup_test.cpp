@@ -14,11 +14,11 @@
 #include <vector>
 
 #include "xacktr/core/rng.h"
-#include "xacktr/runtime/mpmc_ring.h"
-#include "xacktr/runtime/spsc_ring.h"
-#include "xacktr/runtime/wait.h"
+#include "xacktr/rings/mpmc_ring.h"
+#include "xacktr/rings/spsc_ring.h"
+#include "xacktr/rings/wait.h"
 
-namespace xacktr::runtime {
+namespace xacktr::rings {
 namespace {
 
 #if defined(__SANITIZE_THREAD__)
@@ -199,4 +199,4 @@ TEST(RingWakeup, MpmcParkedConsumersAndProducersAreAlwaysWoken) {
 }
 
 }  // namespace
-}  // namespace xacktr::runtime
+}  // namespace xacktr::rings

@@ -23,9 +23,9 @@
 #include <span>
 #include <type_traits>
 
-#include "xacktr/runtime/wait.h"
+#include "xacktr/rings/wait.h"
 
-namespace xacktr::runtime {
+namespace xacktr::rings {
 
 // Whether a ring checks its single-producer / single-consumer contract at run time. On in debug
 // builds (NDEBUG undefined) and in sanitizer builds (CMake defines XACKTR_RING_ROLE_CHECKS), off
@@ -107,11 +107,11 @@ class BlockingRing {
   // Producer. Moves (or copies) `value` in and returns true; returns false, leaving `value`
   // untouched, when the ring is full or closed.
   bool try_push(T&& value) {
-    const auto role = producer_.enter(Core::kName, "producer");
+    [[maybe_unused]] const auto role = producer_.enter(Core::kName, "producer");
     return push_once(value);
   }
   bool try_push(const T& value) requires std::is_copy_constructible_v<T> {
-    const auto role = producer_.enter(Core::kName, "producer");
+    [[maybe_unused]] const auto role = producer_.enter(Core::kName, "producer");
     T copy(value);
     return push_once(copy);
   }
@@ -120,7 +120,7 @@ class BlockingRing {
   // cells) and returns n (0 when full or closed); values[n, size) are untouched. The n items are
   // consecutive in the ring.
   std::size_t try_push_batch(std::span<T> values) {
-    const auto role = producer_.enter(Core::kName, "producer");
+    [[maybe_unused]] const auto role = producer_.enter(Core::kName, "producer");
     if (values.empty() || closed_.load(std::memory_order_acquire)) return 0;  // acquire: pairs with close()
     const std::size_t n = core_.try_push_batch(values);
     if (n != 0) notify_batch<Core::kSingleConsumer>(not_empty_);  // consumers may proceed
@@ -130,13 +130,13 @@ class BlockingRing {
   // Consumer. Moves the oldest item into `out` and returns true; false when empty (MPMC: or the
   // oldest claimed position is not published yet).
   bool try_pop(T& out) {
-    const auto role = consumer_.enter(Core::kName, "consumer");
+    [[maybe_unused]] const auto role = consumer_.enter(Core::kName, "consumer");
     return pop_once(out);
   }
 
   // Consumer. Moves up to out.size() of the oldest items into out[0, n) and returns n.
   std::size_t try_pop_batch(std::span<T> out) {
-    const auto role = consumer_.enter(Core::kName, "consumer");
+    [[maybe_unused]] const auto role = consumer_.enter(Core::kName, "consumer");
     if (out.empty()) return 0;
     const std::size_t n = core_.try_pop_batch(out);
     if (n != 0) notify_batch<Core::kSingleProducer>(not_full_);
@@ -146,11 +146,11 @@ class BlockingRing {
   // Producer. Waits (spin, then park) while full; returns false, leaving `value` untouched, once
   // the ring is closed (also when it was closed while waiting).
   bool push(T&& value) {
-    const auto role = producer_.enter(Core::kName, "producer");
+    [[maybe_unused]] const auto role = producer_.enter(Core::kName, "producer");
     return blocking_push(value);
   }
   bool push(const T& value) requires std::is_copy_constructible_v<T> {
-    const auto role = producer_.enter(Core::kName, "producer");
+    [[maybe_unused]] const auto role = producer_.enter(Core::kName, "producer");
     T copy(value);
     return blocking_push(copy);
   }
@@ -158,7 +158,7 @@ class BlockingRing {
   // Consumer. Waits (spin, then park) while empty; returns false only when the ring is closed and
   // empty: every item whose push happened before close() is still delivered (to some consumer).
   bool pop(T& out) {
-    const auto role = consumer_.enter(Core::kName, "consumer");
+    [[maybe_unused]] const auto role = consumer_.enter(Core::kName, "consumer");
     bool got = false;
     spin_then_park(
         protocol_, not_empty_,
@@ -248,4 +248,4 @@ class BlockingRing {
   [[no_unique_address]] detail::RoleGate<kCheckConsumer> consumer_;
 };
 
-}  // namespace xacktr::runtime
+}  // namespace xacktr::rings

@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "xacktr/core/rng.h"
-#include "xacktr/runtime/spsc_ring.h"
+#include "xacktr/rings/spsc_ring.h"
 
-namespace xacktr::runtime {
+namespace xacktr::rings {
 namespace {
 
 #if defined(__SANITIZE_THREAD__)
@@ -225,4 +225,4 @@ TEST(SpscRingThreads, ParkedProducerIsWokenByAPop) {
 }
 
 }  // namespace
-}  // namespace xacktr::runtime
+}  // namespace xacktr::rings

@@ -25,10 +25,10 @@
 #include <type_traits>
 #include <utility>
 
-#include "xacktr/runtime/blocking_ring.h"
-#include "xacktr/runtime/wait.h"
+#include "xacktr/rings/blocking_ring.h"
+#include "xacktr/rings/wait.h"
 
-namespace xacktr::runtime {
+namespace xacktr::rings {
 
 namespace detail {
 
@@ -233,4 +233,4 @@ class MpmcCore {
 template <typename T, RoleChecks kChecks = kDefaultRoleChecks>
 using MpmcRing = BlockingRing<detail::MpmcCore<T>, kChecks>;
 
-}  // namespace xacktr::runtime
+}  // namespace xacktr::rings

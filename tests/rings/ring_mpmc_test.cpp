@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "xacktr/core/rng.h"
-#include "xacktr/runtime/mpmc_ring.h"
+#include "xacktr/rings/mpmc_ring.h"
 
-namespace xacktr::runtime {
+namespace xacktr::rings {
 namespace {
 
 #if defined(__SANITIZE_THREAD__)
@@ -226,4 +226,4 @@ TEST(MpmcRingThreads, EachPushWakesAParkedConsumer) {
 }
 
 }  // namespace
-}  // namespace xacktr::runtime
+}  // namespace xacktr::rings

@@ -48,7 +48,7 @@
 #include <thread>
 #include <type_traits>
 
-namespace xacktr::runtime {
+namespace xacktr::rings {
 
 // Distance that keeps two atomics written by different threads from sharing a cache line
 // (64-byte lines; 128 also defeats the adjacent-line prefetcher of x86 cores).
@@ -201,4 +201,4 @@ inline constexpr std::size_t kMaxRingCapacity = std::size_t{1} << 30;
 
 }  // namespace detail
 
-}  // namespace xacktr::runtime
+}  // namespace xacktr::rings

@@ -1,6 +1,8 @@
 // Out-of-line parts of the ring machinery (wait.h): the parking slow path, the wake-up, the
-// capacity check, and explicit instantiations of the rings for the index types the runtime moves.
+// capacity check, and explicit instantiations of the rings for the index types the runtime
+// moves (FramePool::Index is std::uint32_t).
 #include <bit>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -12,12 +14,11 @@
 #endif
 
 #include "xacktr/core/error.h"
-#include "xacktr/runtime/buffer_pool.h"
-#include "xacktr/runtime/mpmc_ring.h"
-#include "xacktr/runtime/spsc_ring.h"
-#include "xacktr/runtime/wait.h"
+#include "xacktr/rings/mpmc_ring.h"
+#include "xacktr/rings/spsc_ring.h"
+#include "xacktr/rings/wait.h"
 
-namespace xacktr::runtime {
+namespace xacktr::rings {
 
 void ParkingSpot::wake(bool all) noexcept {
   // (c) seq_cst: a waiter whose (2) reads this value synchronizes with it and then sees (a); a
@@ -100,4 +101,4 @@ template class BlockingRing<detail::SpscCore<std::uint64_t>>;
 template class BlockingRing<detail::MpmcCore<std::uint32_t>>;
 template class BlockingRing<detail::MpmcCore<std::uint64_t>>;
 
-}  // namespace xacktr::runtime
+}  // namespace xacktr::rings
