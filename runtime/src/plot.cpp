@@ -48,14 +48,20 @@ std::vector<double> nice_ticks(double lo, double hi, int target) {
   return ticks;
 }
 
-cv::Mat render_chart(const Chart& chart) {
-  cv::Mat img(chart.height, chart.width, CV_8UC3, cv::Scalar(255, 255, 255));
-  const int left = 90;
-  const int right = 30;
-  const int top = 50;
-  const int bottom = 70;
-  const cv::Rect plot(left, top, chart.width - left - right, chart.height - top - bottom);
+namespace {
 
+// The data ranges of a chart and the plot rectangle they map onto.
+struct Frame {
+  cv::Rect plot;
+  double x_lo = 0, x_hi = 1, y_lo = 0, y_hi = 1;
+  [[nodiscard]] cv::Point to_px(cv::Point2d p) const {
+    return {plot.x + static_cast<int>(std::lround((p.x - x_lo) / (x_hi - x_lo) * plot.width)),
+            plot.y + plot.height - static_cast<int>(std::lround((p.y - y_lo) / (y_hi - y_lo) * plot.height))};
+  }
+};
+
+// Every point and band of every series, with 5 % of headroom above and below; 0..1 when empty.
+Frame data_frame(const Chart& chart, cv::Rect plot) {
   double x_lo = INFINITY;
   double x_hi = -INFINITY;
   double y_lo = INFINITY;
@@ -82,20 +88,18 @@ cv::Mat render_chart(const Chart& chart) {
     y_lo -= 0.5;
   }
   const double y_pad = 0.05 * (y_hi - y_lo);
-  y_lo -= y_pad;
-  y_hi += y_pad;
-  auto to_px = [&](cv::Point2d p) {
-    return cv::Point(plot.x + static_cast<int>(std::lround((p.x - x_lo) / (x_hi - x_lo) * plot.width)),
-                     plot.y + plot.height - static_cast<int>(std::lround((p.y - y_lo) / (y_hi - y_lo) * plot.height)));
-  };
+  return {.plot = plot, .x_lo = x_lo, .x_hi = x_hi, .y_lo = y_lo - y_pad, .y_hi = y_hi + y_pad};
+}
 
-  const auto x_ticks = nice_ticks(x_lo, x_hi);
-  const auto y_ticks = nice_ticks(y_lo, y_hi);
+void draw_grid(cv::Mat& img, const Frame& f) {
+  const auto x_ticks = nice_ticks(f.x_lo, f.x_hi);
+  const auto y_ticks = nice_ticks(f.y_lo, f.y_hi);
   const double x_step = x_ticks.size() > 1 ? x_ticks[1] - x_ticks[0] : 1;
   const double y_step = y_ticks.size() > 1 ? y_ticks[1] - y_ticks[0] : 1;
+  const cv::Rect& plot = f.plot;
   for (double t : x_ticks) {
-    if (t < x_lo || t > x_hi) continue;
-    const int x = to_px({t, y_lo}).x;
+    if (t < f.x_lo || t > f.x_hi) continue;
+    const int x = f.to_px({t, f.y_lo}).x;
     cv::line(img, {x, plot.y}, {x, plot.y + plot.height}, kGrid, 1);
     const std::string label = format_tick(t, x_step);
     int baseline = 0;
@@ -103,8 +107,8 @@ cv::Mat render_chart(const Chart& chart) {
     cv::putText(img, label, {x - size.width / 2, plot.y + plot.height + 20}, kFont, 0.45, kAxis, 1, cv::LINE_AA);
   }
   for (double t : y_ticks) {
-    if (t < y_lo || t > y_hi) continue;
-    const int y = to_px({x_lo, t}).y;
+    if (t < f.y_lo || t > f.y_hi) continue;
+    const int y = f.to_px({f.x_lo, t}).y;
     cv::line(img, {plot.x, y}, {plot.x + plot.width, y}, kGrid, 1);
     const std::string label = format_tick(t, y_step);
     int baseline = 0;
@@ -112,29 +116,35 @@ cv::Mat render_chart(const Chart& chart) {
     cv::putText(img, label, {plot.x - size.width - 8, y + size.height / 2}, kFont, 0.45, kAxis, 1, cv::LINE_AA);
   }
   cv::rectangle(img, plot, kAxis, 1);
+}
 
+// Bands first (translucent), then lines, markers and single points on top.
+void draw_series(cv::Mat& img, const Chart& chart, const Frame& f) {
   for (const auto& s : chart.series) {
     if (s.band_low.size() != s.points.size() || s.band_high.size() != s.points.size() || s.points.size() < 2) continue;
     std::vector<cv::Point> band;
-    for (std::size_t i = 0; i < s.points.size(); ++i) band.push_back(to_px({s.points[i].x, s.band_high[i]}));
-    for (std::size_t i = s.points.size(); i-- > 0;) band.push_back(to_px({s.points[i].x, s.band_low[i]}));
+    for (std::size_t i = 0; i < s.points.size(); ++i) band.push_back(f.to_px({s.points[i].x, s.band_high[i]}));
+    for (std::size_t i = s.points.size(); i-- > 0;) band.push_back(f.to_px({s.points[i].x, s.band_low[i]}));
     cv::Mat layer = img.clone();
     cv::fillPoly(layer, std::vector<std::vector<cv::Point>>{band}, s.color, cv::LINE_AA);
     cv::addWeighted(layer, 0.2, img, 0.8, 0.0, img);
   }
   for (const auto& s : chart.series) {
     if (s.markers) {
-      for (const auto& p : s.points) cv::circle(img, to_px(p), 5, s.color, cv::FILLED, cv::LINE_AA);
+      for (const auto& p : s.points) cv::circle(img, f.to_px(p), 5, s.color, cv::FILLED, cv::LINE_AA);
     } else if (s.points.size() >= 2) {
       std::vector<cv::Point> poly;
       poly.reserve(s.points.size());
-      for (const auto& p : s.points) poly.push_back(to_px(p));
+      for (const auto& p : s.points) poly.push_back(f.to_px(p));
       cv::polylines(img, poly, false, s.color, 2, cv::LINE_AA);
     } else if (s.points.size() == 1) {
-      cv::circle(img, to_px(s.points[0]), 3, s.color, cv::FILLED, cv::LINE_AA);
+      cv::circle(img, f.to_px(s.points[0]), 3, s.color, cv::FILLED, cv::LINE_AA);
     }
   }
+}
 
+// The title, the x label and the y label (rotated) in the margins left of and below `plot`.
+void draw_labels(cv::Mat& img, const Chart& chart, const cv::Rect& plot) {
   int baseline = 0;
   const auto title_size = cv::getTextSize(chart.title, kFont, 0.7, 2, &baseline);
   cv::putText(img, chart.title, {(chart.width - title_size.width) / 2, 32}, kFont, 0.7, kAxis, 2, cv::LINE_AA);
@@ -148,9 +158,11 @@ cv::Mat render_chart(const Chart& chart) {
   cv::Mat rotated;
   cv::rotate(strip, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
   const int y0 = std::max(0, plot.y + (plot.height - rotated.rows) / 2);
-  if (rotated.rows <= img.rows - y0 && rotated.cols < left)
+  if (rotated.rows <= img.rows - y0 && rotated.cols < plot.x)
     rotated.copyTo(img(cv::Rect(8, y0, rotated.cols, rotated.rows)));
+}
 
+void draw_legend(cv::Mat& img, const Chart& chart, const cv::Rect& plot) {
   int legend_y = plot.y + 18;
   for (const auto& s : chart.series) {
     const int lx = plot.x + 12;
@@ -162,6 +174,21 @@ cv::Mat render_chart(const Chart& chart) {
     cv::putText(img, s.name, {lx + 32, legend_y}, kFont, 0.5, kAxis, 1, cv::LINE_AA);
     legend_y += 22;
   }
+}
+
+}  // namespace
+
+cv::Mat render_chart(const Chart& chart) {
+  cv::Mat img(chart.height, chart.width, CV_8UC3, cv::Scalar(255, 255, 255));
+  const int left = 90;
+  const int right = 30;
+  const int top = 50;
+  const int bottom = 70;
+  const Frame frame = data_frame(chart, cv::Rect(left, top, chart.width - left - right, chart.height - top - bottom));
+  draw_grid(img, frame);
+  draw_series(img, chart, frame);
+  draw_labels(img, chart, frame.plot);
+  draw_legend(img, chart, frame.plot);
   return img;
 }
 

@@ -207,6 +207,7 @@ constexpr Range kUnitOpenTop{.lo = 0, .hi = 1, .hi_open = true};
 constexpr Range kAtLeastOne{.lo = 1};
 
 // One entry per key: path, field, range, then its line in docs/training.md and its flag.
+// The run, the rollout and the A2C loss.
 std::vector<ConfigKey> run_keys() {
   std::vector<ConfigKey> k;
   k.push_back(plain(
@@ -250,6 +251,10 @@ std::vector<ConfigKey> run_keys() {
   k.push_back(number(
                   "entropy_coef", [](TrainConfig & c) -> auto& { return c.entropy_coef; }, kNonNegative)
                   .described("weight of the entropy bonus (paper)"));
+  return k;
+}
+
+void add_expert_keys(std::vector<ConfigKey>& k) {
   k.push_back(number(
                   "expert_coef", [](TrainConfig & c) -> auto& { return c.expert_coef; }, kNonNegative)
                   .described("λ, the weight of the expert loss (paper)"));
@@ -269,6 +274,10 @@ std::vector<ConfigKey> run_keys() {
       number(
           "expert_reset_probability", [](TrainConfig & c) -> auto& { return c.expert_reset_probability; }, kUnit)
           .described("share of episode starts from an expert state, with expert_state_resets"));
+}
+
+// The network, the threads, the logs and the optimizer's choice.
+void add_loop_keys(std::vector<ConfigKey>& k) {
   k.push_back(number(
                   "fc_units", [](TrainConfig & c) -> auto& { return c.fc_units; })
                   .described("units of the network's fully connected layer"));
@@ -307,7 +316,6 @@ std::vector<ConfigKey> run_keys() {
                   [](OptimizerKind o) { return to_string(o); }, "`kfac`, `rmsprop`, `sgd`")
                   .described("K-FAC (ACKTR, the paper), RMSprop (Baselines' A2C) or momentum SGD")
                   .with_flag("optimizer"));
-  return k;
 }
 
 void add_first_order_keys(std::vector<ConfigKey>& k) {
@@ -460,6 +468,8 @@ void add_preprocess_keys(std::vector<ConfigKey>& k) {
 const std::vector<ConfigKey>& config_keys() {
   static const std::vector<ConfigKey> keys = [] {
     std::vector<ConfigKey> k = run_keys();
+    add_expert_keys(k);
+    add_loop_keys(k);
     add_first_order_keys(k);
     add_kfac_keys(k);
     add_preprocess_keys(k);
