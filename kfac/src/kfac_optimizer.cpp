@@ -342,7 +342,45 @@ UpdateReport KfacOptimizer::step(std::span<const ConstMatrixView> gradients, std
   return report;
 }
 
+namespace {
+
+UpdateReport skipped(UpdateReport report, const std::string& reason) {
+  report.kind = UpdateReport::Kind::kSkipped;
+  report.skip_reason = reason;
+  log_warn("kfac: update " + std::to_string(report.update_index) + " skipped: " + reason);
+  return report;
+}
+
+}  // namespace
+
 UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, std::span<ColMatrixView> weights) {
+  check_step_shapes(gradients, weights);
+  UpdateReport report;
+  const std::int64_t u = update_count_;
+  report.update_index = u;
+  process_schedule(report);
+  ++update_count_;
+  const bool cold = u < config_.cold_iterations;
+  report.learning_rate = learning_rate_at(u, cold);
+  // K-FAC steps check the gradient inside their fused pass after preconditioning; the other two
+  // paths check it here first.
+  if (cold || !active_) {
+    double squared = 0.0;
+    for (std::size_t i = 0; i < layers_.size(); ++i) {
+      const double layer_squared = dot(gradients[i].data(), gradients[i].data(), gradients[i].size());
+      if (!std::isfinite(layer_squared))
+        return skipped(report, "non-finite gradient in layer '" + layers_[i].name + "'");
+      squared += layer_squared;
+    }
+    report.gradient_norm = std::sqrt(squared);
+  }
+  if (cold) return cold_step(gradients, weights, report);
+  if (!active_) return skipped(report, "no valid preconditioner");
+  return kfac_step(gradients, weights, report);
+}
+
+void KfacOptimizer::check_step_shapes(std::span<const ColConstMatrixView> gradients,
+                                      std::span<ColMatrixView> weights) const {
   if (gradients.size() != layers_.size() || weights.size() != layers_.size()) {
     throw_invalid_argument("kfac step: expected " + std::to_string(layers_.size()) + " gradients and weights, got " +
                            std::to_string(gradients.size()) + " and " + std::to_string(weights.size()));
@@ -355,62 +393,44 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
                              "x" + std::to_string(s.in_with_bias));
     }
   }
-  UpdateReport report;
-  const std::int64_t u = update_count_;
-  report.update_index = u;
-  process_schedule(report);
-  ++update_count_;
+}
 
+// The learning rate of update u: linear decay when configured, the cold rate in the cold phase.
+float KfacOptimizer::learning_rate_at(std::int64_t u, bool cold) const {
   float lr = config_.learning_rate;
   if (config_.lr_decay_updates > 0) {
     const double left = 1.0 - static_cast<double>(u) / static_cast<double>(config_.lr_decay_updates);
     lr = static_cast<float>(static_cast<double>(lr) * std::max(0.0, left));
   }
-  const bool cold = u < config_.cold_iterations;
   if (cold) lr *= config_.effective_cold_learning_rate() / config_.learning_rate;
-  report.learning_rate = lr;
+  return lr;
+}
 
-  auto skip = [&](const std::string& reason) {
-    report.kind = UpdateReport::Kind::kSkipped;
-    report.skip_reason = reason;
-    log_warn("kfac: update " + std::to_string(u) + " skipped: " + reason);
-    return report;
-  };
-
+// Momentum SGD on the gradient clipped to cold_max_grad_norm (report.gradient_norm is set).
+UpdateReport KfacOptimizer::cold_step(std::span<const ColConstMatrixView> gradients, std::span<ColMatrixView> weights,
+                                      UpdateReport report) {
+  float scale = 1.0F;
+  if (config_.cold_max_grad_norm > 0.0F && report.gradient_norm > config_.cold_max_grad_norm) {
+    scale = static_cast<float>(config_.cold_max_grad_norm / report.gradient_norm);
+  }
+  report.step_scale = scale;
   const float m = config_.momentum;
-  // K-FAC steps check the gradient inside their fused pass after preconditioning; the other two
-  // paths check it here first.
-  if (cold || !active_) {
-    double squared = 0.0;
-    for (std::size_t i = 0; i < layers_.size(); ++i) {
-      const double layer_squared = dot(gradients[i].data(), gradients[i].data(), gradients[i].size());
-      if (!std::isfinite(layer_squared)) return skip("non-finite gradient in layer '" + layers_[i].name + "'");
-      squared += layer_squared;
-    }
-    report.gradient_norm = std::sqrt(squared);
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    update_scratch_[i].noalias() = m * velocity_[i] + scale * gradients[i];
+    if (!update_scratch_[i].allFinite()) return skipped(report, "non-finite update in layer '" + layers_[i].name + "'");
   }
-  if (cold) {
-    float scale = 1.0F;
-    if (config_.cold_max_grad_norm > 0.0F && report.gradient_norm > config_.cold_max_grad_norm) {
-      scale = static_cast<float>(config_.cold_max_grad_norm / report.gradient_norm);
-    }
-    report.step_scale = scale;
-    for (std::size_t i = 0; i < layers_.size(); ++i) {
-      update_scratch_[i].noalias() = m * velocity_[i] + scale * gradients[i];
-      if (!update_scratch_[i].allFinite()) return skip("non-finite update in layer '" + layers_[i].name + "'");
-    }
-    for (std::size_t i = 0; i < layers_.size(); ++i) {
-      velocity_[i].swap(update_scratch_[i]);
-      weights[i] -= lr * velocity_[i];
-    }
-    report.kind = UpdateReport::Kind::kColdSgd;
-    return report;
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    velocity_[i].swap(update_scratch_[i]);
+    weights[i] -= report.learning_rate * velocity_[i];
   }
+  report.kind = UpdateReport::Kind::kColdSgd;
+  return report;
+}
 
-  if (!active_) return skip("no valid preconditioner");
-  // Exact-damping layers are applied serially in two fixed groups (one per thread); factored
-  // layers split their own work in two. Neither split depends on compute_threads.
-  const bool parallel = config_.compute_threads >= 2;
+// The preconditioned gradients into update_scratch_. Exact-damping layers are applied serially in
+// two fixed groups (one per thread); factored layers split their own work in two. Neither split
+// depends on compute_threads.
+void KfacOptimizer::precondition_into_scratch(std::span<const ColConstMatrixView> gradients, bool parallel) {
   auto apply_group = [&](int which) {
     for (std::size_t i = 0; i < layers_.size(); ++i) {
       if (apply_group_[i] == which) active_->layers[i].apply(gradients[i], update_scratch_[i], apply_scratch_[i]);
@@ -421,16 +441,16 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
   for (std::size_t i = 0; i < layers_.size(); ++i) {
     if (apply_group_[i] < 0) active_->layers[i].apply(gradients[i], update_scratch_[i], work_scratch_, parallel);
   }
-  // The rest is memory-bound passes over all parameters, each split into the two fixed halves of
-  // every layer (half_passes): g.g and p.g in one pass, then the new velocity with its finiteness
-  // check, then the weights. Sums combine the halves in a fixed order: results do not depend on
-  // compute_threads.
+}
+
+// The gradient norm, the update's KL estimate vfv = lr^2 p.g and the trust-region scale
+// min(1, sqrt(kl_clip / vfv)) into `report`; the reason to skip the update, if any.
+template <typename HalfPasses>
+std::optional<std::string> KfacOptimizer::trust_region(std::span<const ColConstMatrixView> gradients,
+                                                       HalfPasses& half_passes, UpdateReport& report) const {
   const std::size_t n_layers = layers_.size();
-  std::vector<Eigen::Index> sizes(n_layers);
-  for (std::size_t i = 0; i < n_layers; ++i) sizes[i] = velocity_[i].size();
-  auto half_passes = [&](bool threads, auto&& body) { over_layer_halves(threads, sizes, body); };
   std::vector<double> gg(2 * n_layers, 0.0), pg(2 * n_layers, 0.0);
-  half_passes(parallel, [&](int half, std::size_t i, Eigen::Index first, Eigen::Index count) {
+  half_passes([&](int half, std::size_t i, Eigen::Index first, Eigen::Index count) {
     const float* g = gradients[i].data() + first;
     const float* p = update_scratch_[i].data() + first;
     gg[2 * i + half] = dot(g, g, count);
@@ -439,21 +459,38 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
   double squared = 0.0, pg_sum = 0.0;
   for (std::size_t i = 0; i < n_layers; ++i) {
     const double layer_squared = gg[2 * i] + gg[2 * i + 1];
-    if (!std::isfinite(layer_squared)) return skip("non-finite gradient in layer '" + layers_[i].name + "'");
+    if (!std::isfinite(layer_squared)) return "non-finite gradient in layer '" + layers_[i].name + "'";
     squared += layer_squared;
     pg_sum += pg[2 * i] + pg[2 * i + 1];
   }
   report.gradient_norm = std::sqrt(squared);
-  report.vfv = static_cast<double>(lr) * static_cast<double>(lr) * pg_sum;
-  if (!std::isfinite(report.vfv)) return skip("non-finite preconditioned update");
-  const float scale =
+  const auto lr = static_cast<double>(report.learning_rate);
+  report.vfv = lr * lr * pg_sum;
+  if (!std::isfinite(report.vfv)) return "non-finite preconditioned update";
+  report.step_scale =
       report.vfv > 0.0 ? static_cast<float>(std::min(1.0, std::sqrt(static_cast<double>(config_.kl_clip) / report.vfv)))
                        : 1.0F;
-  report.step_scale = scale;
+  return std::nullopt;
+}
+
+// A K-FAC update. After preconditioning, the rest is memory-bound passes over all parameters,
+// each split into the two fixed halves of every layer (half_passes): g.g and p.g in one pass, then
+// the new velocity with its finiteness check, then the weights. Sums combine the halves in a fixed
+// order: results do not depend on compute_threads.
+UpdateReport KfacOptimizer::kfac_step(std::span<const ColConstMatrixView> gradients, std::span<ColMatrixView> weights,
+                                      UpdateReport report) {
+  const bool parallel = config_.compute_threads >= 2;
+  precondition_into_scratch(gradients, parallel);
+  const std::size_t n_layers = layers_.size();
+  std::vector<Eigen::Index> sizes(n_layers);
+  for (std::size_t i = 0; i < n_layers; ++i) sizes[i] = velocity_[i].size();
+  auto half_passes = [&](auto&& body) { over_layer_halves(parallel, sizes, body); };
+  if (auto bad = trust_region(gradients, half_passes, report)) return skipped(report, *bad);
   // Baselines keeps the K-FAC momentum apart from the cold one: it starts from zero.
-  const float m_eff = kfac_steps_ == 0 ? 0.0F : m;
+  const float m_eff = kfac_steps_ == 0 ? 0.0F : config_.momentum;
+  const float scale = report.step_scale;
   std::vector<char> finite(2 * n_layers, 1);
-  half_passes(parallel, [&](int half, std::size_t i, Eigen::Index first, Eigen::Index count) {
+  half_passes([&](int half, std::size_t i, Eigen::Index first, Eigen::Index count) {
     const float* v = velocity_[i].data() + first;
     float* u = update_scratch_[i].data() + first;
     bool ok = true;
@@ -465,12 +502,12 @@ UpdateReport KfacOptimizer::step(std::span<const ColConstMatrixView> gradients, 
   });
   for (std::size_t i = 0; i < n_layers; ++i) {
     if (finite[2 * i] == 0 || finite[2 * i + 1] == 0) {
-      return skip("non-finite update in layer '" + layers_[i].name + "'");
+      return skipped(report, "non-finite update in layer '" + layers_[i].name + "'");
     }
   }
-  const float step_size = lr * (1.0F - m);
+  const float step_size = report.learning_rate * (1.0F - config_.momentum);
   for (std::size_t i = 0; i < n_layers; ++i) velocity_[i].swap(update_scratch_[i]);
-  half_passes(parallel, [&](int, std::size_t i, Eigen::Index first, Eigen::Index count) {
+  half_passes([&](int, std::size_t i, Eigen::Index first, Eigen::Index count) {
     const float* v = velocity_[i].data() + first;
     float* w = weights[i].data() + first;
     for (Eigen::Index k = 0; k < count; ++k) w[k] -= step_size * v[k];

@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -137,6 +138,17 @@ class KfacOptimizer {
   bool install(PreconditionerSet set, const char* what);
   void process_schedule(UpdateReport& report);
   void settle_pending() const;
+  // The parts of step().
+  void check_step_shapes(std::span<const ColConstMatrixView> gradients, std::span<ColMatrixView> weights) const;
+  [[nodiscard]] float learning_rate_at(std::int64_t u, bool cold) const;
+  UpdateReport cold_step(std::span<const ColConstMatrixView> gradients, std::span<ColMatrixView> weights,
+                         UpdateReport report);
+  void precondition_into_scratch(std::span<const ColConstMatrixView> gradients, bool parallel);
+  UpdateReport kfac_step(std::span<const ColConstMatrixView> gradients, std::span<ColMatrixView> weights,
+                         UpdateReport report);
+  template <typename HalfPasses>
+  std::optional<std::string> trust_region(std::span<const ColConstMatrixView> gradients, HalfPasses& half_passes,
+                                          UpdateReport& report) const;
 
   std::vector<LayerShape> layers_;
   KfacConfig config_;
