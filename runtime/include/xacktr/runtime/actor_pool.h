@@ -91,7 +91,8 @@ class ActorPool {
   // since construction, one entry per share: the driving thread's first when it steps a share
   // (threads = 0, or caller_steps), then the actor threads'.
   [[nodiscard]] std::vector<double> busy_seconds() const;
-  // Actor threads (0 when the driving thread steps the envs itself).
+  // Actor threads: 0 when the driving thread steps every env itself; with caller_steps it steps
+  // one share besides these.
   [[nodiscard]] int threads() const noexcept { return static_cast<int>(threads_.size()); }
 
   // Direct access for checkpoints and tests (driving thread, between steps).
