@@ -80,6 +80,7 @@ void TrainConfig::validate() const {
     }
   }
   require(!expert_state_resets || !expert_path.empty(), "expert_state_resets needs an expert dataset");
+  require(stop_at_eval_mean == 0.0 || eval_interval_updates > 0, "stop_at_eval_mean needs eval_interval_updates");
   require((preprocess.width == 0) == (preprocess.height == 0),
           "preprocess.width and height must both be 0 (no resize) or both set");
   kfac.validate();

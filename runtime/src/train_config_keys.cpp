@@ -308,6 +308,9 @@ void add_loop_keys(std::vector<ConfigKey>& k) {
   k.push_back(number(
                   "eval_episodes", [](TrainConfig & c) -> auto& { return c.eval_episodes; }, kAtLeastOne)
                   .described("episodes per periodic evaluation"));
+  k.push_back(number(
+                  "stop_at_eval_mean", [](TrainConfig & c) -> auto& { return c.stop_at_eval_mean; }, kNonNegative)
+                  .described("end the run at the first periodic evaluation with this mean return (0: never)"));
   k.push_back(plain(
                   "progress_bar", [](TrainConfig & c) -> auto& { return c.progress_bar; })
                   .described("the terminal progress bar with ETA, when stdout is a terminal"));

@@ -68,7 +68,13 @@ TrainingRun::TrainingRun(TrainerParts& parts, const std::atomic<bool>& stop, std
       learner_(parts.rollouts, *parts.learner, *parts.channel, expert_feed(parts), start_),
       meter_{.last = start_, .actor_busy = actor_busy_at_start_},
       pushed_(parts.book.update),
-      checkpointed_(checkpointed) {}
+      checkpointed_(checkpointed) {
+  // A run resumed after its goal was reached (its final evaluation, say, was cut short) ends at once.
+  if (writer_ && config_.stop_at_eval_mean > 0.0) {
+    const std::vector<EvalRow> evals = read_eval_csv(config_.out_dir / "eval.csv");
+    goal_reached_ = !evals.empty() && evals.back().mean_return >= config_.stop_at_eval_mean;
+  }
+}
 
 TrainProgress TrainingRun::run(TimeBreakdown& breakdown) {
   try {
@@ -83,8 +89,9 @@ TrainProgress TrainingRun::run(TimeBreakdown& breakdown) {
   drain(pushed_);
   if (tty_) std::printf("\n");
   checkpoint();
-  const bool interrupted = pushed_ < cadence_.total_updates;
-  if (writer_ && config_.eval_interval_updates > 0 && !interrupted && log_->last_eval_update() != m_.book.update) {
+  const bool interrupted = pushed_ < cadence_.total_updates && !goal_reached_;
+  if (writer_ && config_.eval_interval_updates > 0 && !interrupted && !goal_reached_ &&
+      log_->last_eval_update() != m_.book.update) {
     evaluate();
   }
   fill_breakdown(breakdown);
@@ -110,8 +117,13 @@ void TrainingRun::loop() {
     if (m_.hooks.on_episode) m_.hooks.on_episode(e);
   };
   auto wait_from = Clock::now();
-  // Every rank stops at the same update: a stop asked for on any of them is agreed on first.
-  while (pushed_ < cadence_.total_updates && !m_.ranks->any(stop_.load(std::memory_order_relaxed))) {
+  // Every rank stops at the same update: a stop asked for on any of them, or the writer's goal, is
+  // agreed on first (and then whether it was the goal, so that every rank ends as finished).
+  while (pushed_ < cadence_.total_updates) {
+    if (m_.ranks->any(stop_.load(std::memory_order_relaxed) || goal_reached_)) {
+      goal_reached_ = m_.ranks->any(goal_reached_);
+      break;
+    }
     const std::int64_t need = std::max<std::int64_t>(0, pushed_ - max_policy_lag_);
     acquire_parameters(need);
     int index = 0;
@@ -263,6 +275,11 @@ void TrainingRun::evaluate() {
   std::printf("%seval at update %lld: mean %.3f median %.3f over %d episodes\n", tty_ ? "\n" : "",
               static_cast<long long>(m_.book.update), e.mean_return, e.median_return, config_.eval_episodes);
   if (const std::string m = milestones_text(e); !m.empty()) std::printf("  milestones: %s\n", m.c_str());
+  if (config_.stop_at_eval_mean > 0.0 && e.mean_return >= config_.stop_at_eval_mean) {
+    goal_reached_ = true;
+    std::printf("goal reached: evaluation mean %.3f >= stop_at_eval_mean %g at %lld frames: the run ends\n",
+                e.mean_return, config_.stop_at_eval_mean, static_cast<long long>(m_.book.frames));
+  }
 }
 
 void TrainingRun::checkpoint() {

@@ -92,6 +92,7 @@ class TrainingRun {
   std::int64_t checkpointed_ = -1;  // update of the newest checkpoint on disk
   double waiting_ = 0;              // seconds waiting for parameters or a free buffer
   bool between_rollouts_ = true;    // false while a rollout is half collected
+  bool goal_reached_ = false;       // an evaluation reached stop_at_eval_mean (the writer's; agreed on)
   std::exception_ptr failure_;      // the first exception of the loop
 };
 

@@ -317,6 +317,45 @@ class OtherContent final : public emu::EnvWrapper {
   [[nodiscard]] std::uint64_t content_hash() const noexcept override { return 0xC4A46EDULL; }
 };
 
+// stop_at_eval_mean: the run ends, finished (not interrupted), right after the update following
+// the first evaluation that reaches it; resuming that run trains nothing more; a goal not reached
+// changes nothing.
+TEST(Trainer, StopAtEvalMeanEndsTheRunAsFinishedAndItsResumeStaysDone) {
+  TrainConfig c = small_config("goal", 10);
+  c.eval_interval_updates = 2;
+  c.eval_episodes = 2;
+  c.stop_at_eval_mean = 1e-6;  // the fake env rewards action 1: a sampled policy scores
+  {
+    Trainer trainer(c, fake_hooks(false));
+    const TrainProgress p = trainer.run();
+    EXPECT_EQ(p.update, 3) << "the evaluation after update 2 reached the goal";
+    EXPECT_FALSE(p.interrupted);
+  }
+  const std::vector<EvalRow> rows = read_eval_csv(c.out_dir / "eval.csv");
+  ASSERT_EQ(rows.size(), 1U);
+  EXPECT_EQ(rows[0].update, 2);
+  EXPECT_GE(rows[0].mean_return, c.stop_at_eval_mean);
+  {
+    Trainer resumed(c, fake_hooks(false), /*resume=*/true);
+    const TrainProgress p = resumed.run();
+    EXPECT_EQ(p.update, 3);
+    EXPECT_FALSE(p.interrupted);
+  }
+  EXPECT_EQ(read_eval_csv(c.out_dir / "eval.csv").size(), 1U);
+  std::filesystem::remove_all(c.out_dir);
+
+  TrainConfig far = small_config("goal-far", 4);
+  far.eval_interval_updates = 2;
+  far.eval_episodes = 2;
+  far.stop_at_eval_mean = 1e9;
+  Trainer trainer(far, fake_hooks(false));
+  EXPECT_EQ(trainer.run().update, 4);
+  std::filesystem::remove_all(far.out_dir);
+  TrainConfig no_eval = small_config("goal-no-eval", 1);
+  no_eval.stop_at_eval_mean = 1;
+  EXPECT_THROW(no_eval.validate(), Error);
+}
+
 TEST(Trainer, EvaluationOnChangedContentIsSkippedNotLogged) {
   for (const bool changed : {false, true}) {
     SCOPED_TRACE(changed ? "content changed after start" : "same content");

@@ -82,6 +82,9 @@ struct TrainConfig {
   int checkpoint_interval_updates = 500;
   int eval_interval_updates = 0;  // 0 = no periodic evaluation
   int eval_episodes = 5;
+  // The run ends (finished, not interrupted) after the first periodic evaluation whose mean return
+  // reaches this; 0 = never. Needs eval_interval_updates.
+  double stop_at_eval_mean = 0.0;
   bool progress_bar = true;  // terminal progress bar with ETA (stdout is a TTY)
 
   // Throws Error(kInvalidArgument) naming the first bad field.
