@@ -1,7 +1,7 @@
-# ring_bench: the runtime's lock-free rings and frame pool against moodycamel's queues,
+# ring_bench: the lock-free rings (rings/) against moodycamel's queues,
 # boost::lockfree::spsc_queue and a mutex queue (docs/runtime-rings.md). The comparators are
 # header-only Debian packages used by this benchmark alone; each is skipped when absent.
-xacktr_add_bench(ring_bench ring_bench.cpp DEPS xacktr::runtime Threads::Threads)
+xacktr_add_bench(ring_bench ring_bench.cpp DEPS xacktr::rings Threads::Threads)
 # Split by peer group: the shared harness (ring_bench_harness.h), throughput, frame transfer.
 target_sources(ring_bench PRIVATE ${CMAKE_CURRENT_LIST_DIR}/ring_bench_throughput.cpp
                                   ${CMAKE_CURRENT_LIST_DIR}/ring_bench_frames.cpp)

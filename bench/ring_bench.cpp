@@ -1,4 +1,4 @@
-// Lock-free rings (rings/spsc_ring.h, mpmc_ring.h; runtime/buffer_pool.h) against the usual
+// Lock-free rings (rings/spsc_ring.h, mpmc_ring.h) against the usual
 // queues, side by side in one run (docs/runtime-rings.md):
 //
 //   1. ring throughput (ring_bench_throughput.cpp): 8-byte items, 1 producer thread + 1 consumer

@@ -22,7 +22,6 @@
 #include "ring_bench_harness.h"
 #include "xacktr/rings/mpmc_ring.h"
 #include "xacktr/rings/spsc_ring.h"
-#include "xacktr/runtime/buffer_pool.h"
 
 #if defined(XACKTR_HAVE_READERWRITERQUEUE)
 #include <readerwriterqueue/readerwriterqueue.h>
@@ -37,9 +36,32 @@ namespace {
 using xacktr::rings::MpmcRing;
 using xacktr::rings::SpscRing;
 using xacktr::rings::WaitMode;
-using xacktr::runtime::FramePool;
 
 constexpr std::size_t kFrameBytes = 84 * 84 * 4;
+
+// The frames a transfer hands over by index: 64-byte aligned slots, zero-filled, and a free list
+// of their indices (an MpmcRing, the "return ring"). Threading: acquire / try_acquire / release
+// from any thread; slot i's bytes only by the thread that owns index i.
+class SlotPool {
+ public:
+  using Index = std::uint32_t;
+  SlotPool(std::size_t count, std::size_t bytes)
+      : stride_((bytes + 63) / 64 * 64), storage_(count * stride_ + 64), free_(count, WaitMode::kPark) {
+    const auto at = reinterpret_cast<std::uintptr_t>(storage_.data());
+    base_ = storage_.data() + ((64 - at % 64) % 64);
+    for (std::size_t i = 0; i < count; ++i) (void)free_.try_push(static_cast<Index>(i));
+  }
+  bool try_acquire(Index& out) { return free_.try_pop(out); }
+  bool acquire(Index& out) { return free_.pop(out); }
+  void release(Index i) { free_.push(i); }
+  [[nodiscard]] std::span<std::byte> frame(Index i) { return {base_ + i * stride_, kFrameBytes}; }
+
+ private:
+  std::size_t stride_;
+  std::vector<std::byte> storage_;
+  std::byte* base_ = nullptr;
+  MpmcRing<Index> free_;
+};
 const char* const kLimitGroup = "limits: the same bytes per frame, the same pool (ratio to the two-thread limit)";
 const char* const kTransferGroup =
     "frame transfer: copy into a slot on CPU 0, read it in place on CPU 1, hand the slot back "
@@ -74,12 +96,12 @@ double gbps(std::uint64_t frames, double seconds) {
 // memcpy of each frame into the next slot of a same-sized pool, one thread.
 double memcpy_only(const Options& o) {
   const auto src = make_source();
-  FramePool pool(o.pool_frames, kFrameBytes);
+  SlotPool pool(o.pool_frames, kFrameBytes);
   double best = 0.0;
   for (int run = 0; run < o.runs; ++run) {
     const auto start = std::chrono::steady_clock::now();
     for (std::uint64_t f = 0; f < o.frames; ++f) {
-      std::memcpy(pool.frame(static_cast<FramePool::Index>(f % o.pool_frames)).data(), src.data(), kFrameBytes);
+      std::memcpy(pool.frame(static_cast<SlotPool::Index>(f % o.pool_frames)).data(), src.data(), kFrameBytes);
     }
     const double s = seconds_since(start);
     g_last_cpu_percent = 100.0;
@@ -93,11 +115,11 @@ double memcpy_only(const Options& o) {
 double one_thread_copy_and_read(const Options& o) {
   const auto src = make_source();
   const std::uint64_t expect = read_frame(src.data());
-  FramePool pool(o.pool_frames, kFrameBytes);
+  SlotPool pool(o.pool_frames, kFrameBytes);
   std::uint64_t bad = 0;
   const auto start = std::chrono::steady_clock::now();
   for (std::uint64_t f = 0; f < o.frames; ++f) {
-    std::byte* slot = pool.frame(static_cast<FramePool::Index>(f % o.pool_frames)).data();
+    std::byte* slot = pool.frame(static_cast<SlotPool::Index>(f % o.pool_frames)).data();
     std::memcpy(slot, src.data(), kFrameBytes);
     bad += read_frame(slot) != expect;
   }
@@ -114,7 +136,7 @@ double two_thread_limit(const Options& o) {
   const std::uint64_t expect = read_frame(src.data());
   const std::size_t half = std::max<std::size_t>(1, o.pool_frames / 2);
   const std::uint64_t halves = std::max<std::uint64_t>(1, o.frames / half);
-  FramePool pool(2 * half, kFrameBytes);  // storage only
+  SlotPool pool(2 * half, kFrameBytes);  // storage only
   double best = 0.0;
   for (int run = 0; run < o.runs; ++run) {
     std::atomic<std::uint64_t> produced{0};  // halves written
@@ -127,8 +149,7 @@ double two_thread_limit(const Options& o) {
             // acquire: pairs with the consumer's release store; its reads of this half are done.
             while (h - consumed.load(std::memory_order_acquire) >= 2) b();
             for (std::size_t i = 0; i < half; ++i) {
-              std::memcpy(pool.frame(static_cast<FramePool::Index>((h % 2) * half + i)).data(), src.data(),
-                          kFrameBytes);
+              std::memcpy(pool.frame(static_cast<SlotPool::Index>((h % 2) * half + i)).data(), src.data(), kFrameBytes);
             }
             produced.store(h + 1, std::memory_order_release);  // release: the frames are written
           }
@@ -138,7 +159,7 @@ double two_thread_limit(const Options& o) {
             Backoff b;
             while (produced.load(std::memory_order_acquire) <= h) b();  // acquire: pairs with the producer
             for (std::size_t i = 0; i < half; ++i) {
-              bad += read_frame(pool.frame(static_cast<FramePool::Index>((h % 2) * half + i)).data()) != expect;
+              bad += read_frame(pool.frame(static_cast<SlotPool::Index>((h % 2) * half + i)).data()) != expect;
             }
             consumed.store(h + 1, std::memory_order_release);  // release: our reads are done
           }
@@ -159,13 +180,13 @@ double xacktr_frames(const Options& o, bool blocking, Pop pop_kind) {
   const std::uint64_t expect = read_frame(src.data());
   double best = 0.0;
   for (int run = 0; run < o.runs; ++run) {
-    FramePool pool(o.pool_frames, kFrameBytes);
-    SpscRing<FramePool::Index> ring(o.pool_frames, blocking ? WaitMode::kPark : WaitMode::kSpin);
+    SlotPool pool(o.pool_frames, kFrameBytes);
+    SpscRing<SlotPool::Index> ring(o.pool_frames, blocking ? WaitMode::kPark : WaitMode::kSpin);
     std::uint64_t bad = 0;
     const double s = run_pair(
         [&] {
           for (std::uint64_t f = 0; f < o.frames; ++f) {
-            FramePool::Index i = 0;
+            SlotPool::Index i = 0;
             if (blocking) {
               pool.acquire(i);
             } else {
@@ -182,10 +203,10 @@ double xacktr_frames(const Options& o, bool blocking, Pop pop_kind) {
           }
         },
         [&] {
-          std::vector<FramePool::Index> batch(o.pool_frames);
+          std::vector<SlotPool::Index> batch(o.pool_frames);
           for (std::uint64_t f = 0; f < o.frames;) {
             std::size_t n = 0;
-            if (pop_kind == Pop::kBatch) n = ring.try_pop_batch(std::span<FramePool::Index>(batch));
+            if (pop_kind == Pop::kBatch) n = ring.try_pop_batch(std::span<SlotPool::Index>(batch));
             if (n == 0) {  // nothing ready (or single mode): wait for one
               if (blocking) {
                 ring.pop(batch[0]);
@@ -215,7 +236,7 @@ double indexed_frames(const Options& o, MakeQueue make, Push push, PopFn pop) {
   const std::uint64_t expect = read_frame(src.data());
   double best = 0.0;
   for (int run = 0; run < o.runs; ++run) {
-    FramePool pool(o.pool_frames, kFrameBytes);  // storage only; the free list is `back`
+    SlotPool pool(o.pool_frames, kFrameBytes);  // storage only; the free list is `back`
     auto data = make();
     auto back = make();
     for (std::size_t i = 0; i < o.pool_frames; ++i) push(*back, static_cast<std::uint32_t>(i));
@@ -277,14 +298,12 @@ std::vector<Row> frame_rows(const Options& o) {
   limit_row.reference = true;
   add(rows, limit_row);
 
+  add(rows, {kTransferGroup, "xacktr SpscRing kSpin, try_* ops", xacktr_frames(o, false, Pop::kSingle), true});
+  add(rows, {kTransferGroup, "xacktr SpscRing kPark, acquire/push/pop", xacktr_frames(o, true, Pop::kSingle), true});
   add(rows,
-      {kTransferGroup, "xacktr FramePool + SpscRing kSpin, try_* ops", xacktr_frames(o, false, Pop::kSingle), true});
-  add(rows, {kTransferGroup, "xacktr FramePool + SpscRing kPark, acquire/push/pop",
-             xacktr_frames(o, true, Pop::kSingle), true});
-  add(rows, {kTransferGroup, "xacktr FramePool + SpscRing kSpin, batch pop (try_pop_batch)",
-             xacktr_frames(o, false, Pop::kBatch), true});
-  add(rows, {kTransferGroup, "xacktr FramePool + SpscRing kPark, batch pop, pop() when empty",
-             xacktr_frames(o, true, Pop::kBatch), true});
+      {kTransferGroup, "xacktr SpscRing kSpin, batch pop (try_pop_batch)", xacktr_frames(o, false, Pop::kBatch), true});
+  add(rows, {kTransferGroup, "xacktr SpscRing kPark, batch pop, pop() when empty", xacktr_frames(o, true, Pop::kBatch),
+             true});
   const std::size_t cap = o.pool_frames;
   auto spin_push32 = [](auto& q, std::uint32_t v) {
     Backoff b;

@@ -1,5 +1,5 @@
-# Runtime: the actor pipeline (frame pool, actor threads, inference and learner
-# threads, the trainer), its logs and plots, and the communicators of data-parallel runs.
+# Runtime: the actor pipeline (actor threads, inference and learner threads, the
+# trainer), its logs and plots, and the communicators of data-parallel runs.
 find_package(nlohmann_json 3 REQUIRED)
 xacktr_add_module(NAME runtime DEPS xacktr::core xacktr::rings xacktr::emu xacktr::nn xacktr::kfac xacktr::expert
                   Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs PRIVATE_DEPS nlohmann_json::nlohmann_json)

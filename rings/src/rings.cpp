@@ -1,6 +1,6 @@
 // Out-of-line parts of the ring machinery (wait.h): the parking slow path, the wake-up, the
 // capacity check, and explicit instantiations of the rings for the index types the runtime
-// moves (FramePool::Index is std::uint32_t).
+// moves (32- and 64-bit indices).
 #include <bit>
 #include <cstdint>
 #include <cstdlib>

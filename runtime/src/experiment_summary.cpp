@@ -63,16 +63,29 @@ std::string frames_text(const std::optional<std::int64_t>& f) {
   return f ? format_count(static_cast<double>(*f)) : "not reached";
 }
 
-// "median [min-max] (k of n)" of the reached frames, or "not reached (0 of n)".
-std::string reached_text(const std::vector<RunSummary>& runs, std::optional<std::int64_t> RunSummary::*field) {
+// The frames of the runs that reached `field`, sorted.
+std::vector<std::int64_t> reached_frames(const std::vector<RunSummary>& runs,
+                                         std::optional<std::int64_t> RunSummary::*field) {
   std::vector<std::int64_t> got;
   for (const auto& r : runs) {
     if (r.*field) got.push_back(*(r.*field));
   }
+  std::sort(got.begin(), got.end());
+  return got;
+}
+
+// "median [min-max] (k of n)" of the reached frames, or "not reached (0 of n)".
+std::string reached_text(const std::vector<RunSummary>& runs, std::optional<std::int64_t> RunSummary::*field) {
+  const auto got = reached_frames(runs, field);
   const std::string of = " (" + std::to_string(got.size()) + " of " + std::to_string(runs.size()) + ")";
   if (got.empty()) return "not reached" + of;
-  std::sort(got.begin(), got.end());
   return frames_text(got[got.size() / 2]) + " [" + frames_text(got.front()) + "–" + frames_text(got.back()) + "]" + of;
+}
+
+// The median of the reached frames as a CSV field, "" when no run reached it.
+std::string median_frames_field(const std::vector<RunSummary>& runs, std::optional<std::int64_t> RunSummary::*field) {
+  const auto got = reached_frames(runs, field);
+  return got.empty() ? std::string() : std::to_string(got[got.size() / 2]);
 }
 
 std::string num(double v) {
@@ -84,7 +97,7 @@ std::string num(double v) {
 // Per setting, the mean over seeds of the training mean return at each logged frame count (with
 // enough episodes), with the min-max over seeds as its band; where runs are of unequal length
 // (a grid in progress), a point averages the runs that got there.
-ChartSeries curve_of(const std::string& name, const std::vector<RunSummary>& runs, cv::Scalar color) {
+ChartSeries curve_of(const std::string& name, const std::vector<RunSummary>& runs, const cv::Scalar& color) {
   std::map<std::int64_t, std::vector<double>> at;
   std::size_t started = 0;
   for (const auto& r : runs) {
@@ -166,75 +179,79 @@ std::string milestone_table(const ExperimentSpec& spec,
   return md;
 }
 
-}  // namespace
+// One setting over its seeds: the final evaluations of its finished runs, the wall time and speed
+// of its started ones.
+struct SettingSummary {
+  int finished = 0;
+  Range mean, median, wall_seconds, frames_per_second;
+};
 
-void summarize_experiment(const ExperimentSpec& spec, const std::filesystem::path& out, const std::string& command) {
-  const auto runs = experiment_runs(spec, out);
-  std::map<std::string, std::vector<RunSummary>> by_setting;
-  for (const auto& run : runs) by_setting[run.setting].push_back(summarize_run(spec, run));
-
-  std::string csv =
-      "setting,runs,finished,eval_mean,eval_mean_min,eval_mean_max,eval_median,eval_median_min,eval_median_max,"
-      "first_success_frames_median,threshold_frames_median,wall_seconds_mean,frames_per_second_mean\n";
-  std::string md = "# " + spec.name + "\n\n```\n" + command + "\n```\n\n";
-  md += "Final evaluation: " + std::to_string(spec.eval_episodes) + " episodes per run, " +
-        (spec.eval_greedy ? "greedy" : "sampled") + " actions, on episode seeds derived from eval seed " +
-        std::to_string(spec.eval_seed) +
-        ", which no training episode used (training episodes derive theirs from the run seed). Frames to the first " +
-        "success and to the threshold: the first logged training mean of the last 100 episodes above 0" +
-        (spec.threshold ? " and at least " + num(*spec.threshold) + " (with at least 10 episodes)" : std::string()) +
-        ", median [min–max] over the seeds that reached it.\n\n";
-  md +=
-      "| setting | finished | eval mean [min–max] | eval median [min–max] | first success | threshold | wall (mean) | "
-      "frames/s |\n|---|---|---|---|---|---|---|---|\n";
-  Chart chart{.title = "training return (mean of the last 100 episodes): mean over seeds, band min-max",
-              .x_label = "frames",
-              .y_label = "return"};
-  const std::vector<cv::Scalar> colors = {{200, 90, 20},  {30, 120, 220}, {40, 160, 40}, {60, 40, 200},
-                                          {150, 60, 150}, {20, 160, 170}, {90, 90, 90}};
-  for (std::size_t si = 0; si < spec.settings.size(); ++si) {
-    const std::string& name = spec.settings[si].name;
-    const auto& rs = by_setting[name];
-    std::vector<double> means, medians, walls, speeds;
-    int finished = 0;
-    for (const auto& r : rs) {
-      if (r.eval) {
-        ++finished;
-        means.push_back(r.eval->mean_return);
-        medians.push_back(r.eval->median_return);
-      }
-      if (!r.rows.empty() && r.wall_seconds > 0) {
-        walls.push_back(r.wall_seconds);
-        speeds.push_back(static_cast<double>(r.rows.back().frames) / r.wall_seconds);
-      }
+SettingSummary summarize_setting(const std::vector<RunSummary>& rs) {
+  std::vector<double> means, medians, walls, speeds;
+  SettingSummary s;
+  for (const auto& r : rs) {
+    if (r.eval) {
+      ++s.finished;
+      means.push_back(r.eval->mean_return);
+      medians.push_back(r.eval->median_return);
     }
-    const Range m = range_of(means), d = range_of(medians), w = range_of(walls), f = range_of(speeds);
-    csv += name + "," + std::to_string(rs.size()) + "," + std::to_string(finished) + "," + num(m.mean) + "," +
-           num(m.lo) + "," + num(m.hi) + "," + num(d.mean) + "," + num(d.lo) + "," + num(d.hi) + ",";
-    auto median_frames = [&](std::optional<std::int64_t> RunSummary::*field) {
-      std::vector<std::int64_t> got;
-      for (const auto& r : rs) {
-        if (r.*field) got.push_back(*(r.*field));
-      }
-      if (got.empty()) return std::string();
-      std::sort(got.begin(), got.end());
-      return std::to_string(got[got.size() / 2]);
-    };
-    csv += median_frames(&RunSummary::first_success_frames) + "," + median_frames(&RunSummary::threshold_frames) + "," +
-           num(w.mean) + "," + num(f.mean) + "\n";
-    const std::string eval_mean = finished > 0 ? num(m.mean) + " [" + num(m.lo) + "–" + num(m.hi) + "]" : "–";
-    const std::string eval_median = finished > 0 ? num(d.mean) + " [" + num(d.lo) + "–" + num(d.hi) + "]" : "–";
-    md += "| " + name + " | " + std::to_string(finished) + " of " + std::to_string(rs.size()) + " | " + eval_mean +
-          " | " + eval_median + " | " + reached_text(rs, &RunSummary::first_success_frames) + " | " +
-          (spec.threshold ? reached_text(rs, &RunSummary::threshold_frames) : std::string("–")) + " | " +
-          num(w.mean / 60.0) + " min | " + num(f.mean) + " |\n";
-    chart.series.push_back(curve_of(name, rs, colors[si % colors.size()]));
+    if (!r.rows.empty() && r.wall_seconds > 0) {
+      walls.push_back(r.wall_seconds);
+      speeds.push_back(static_cast<double>(r.rows.back().frames) / r.wall_seconds);
+    }
   }
-  md +=
+  s.mean = range_of(means);
+  s.median = range_of(medians);
+  s.wall_seconds = range_of(walls);
+  s.frames_per_second = range_of(speeds);
+  return s;
+}
+
+const char* const kCsvHeader =
+    "setting,runs,finished,eval_mean,eval_mean_min,eval_mean_max,eval_median,eval_median_min,eval_median_max,"
+    "first_success_frames_median,threshold_frames_median,wall_seconds_mean,frames_per_second_mean\n";
+
+std::string csv_row(const std::string& name, const std::vector<RunSummary>& rs, const SettingSummary& s) {
+  const Range &m = s.mean, &d = s.median;
+  return name + "," + std::to_string(rs.size()) + "," + std::to_string(s.finished) + "," + num(m.mean) + "," +
+         num(m.lo) + "," + num(m.hi) + "," + num(d.mean) + "," + num(d.lo) + "," + num(d.hi) + "," +
+         median_frames_field(rs, &RunSummary::first_success_frames) + "," +
+         median_frames_field(rs, &RunSummary::threshold_frames) + "," + num(s.wall_seconds.mean) + "," +
+         num(s.frames_per_second.mean) + "\n";
+}
+
+std::string mean_range_text(const SettingSummary& s, const Range& r) {
+  return s.finished > 0 ? num(r.mean) + " [" + num(r.lo) + "–" + num(r.hi) + "]" : "–";
+}
+
+std::string setting_md_row(const ExperimentSpec& spec, const std::string& name, const std::vector<RunSummary>& rs,
+                           const SettingSummary& s) {
+  return "| " + name + " | " + std::to_string(s.finished) + " of " + std::to_string(rs.size()) + " | " +
+         mean_range_text(s, s.mean) + " | " + mean_range_text(s, s.median) + " | " +
+         reached_text(rs, &RunSummary::first_success_frames) + " | " +
+         (spec.threshold ? reached_text(rs, &RunSummary::threshold_frames) : std::string("–")) + " | " +
+         num(s.wall_seconds.mean / 60.0) + " min | " + num(s.frames_per_second.mean) + " |\n";
+}
+
+// The summary's title, the command and what its columns mean.
+std::string summary_preamble(const ExperimentSpec& spec, const std::string& command) {
+  return "# " + spec.name + "\n\n```\n" + command + "\n```\n\n" +
+         "Final evaluation: " + std::to_string(spec.eval_episodes) + " episodes per run, " +
+         (spec.eval_greedy ? "greedy" : "sampled") + " actions, on episode seeds derived from eval seed " +
+         std::to_string(spec.eval_seed) +
+         ", which no training episode used (training episodes derive theirs from the run seed). Frames to the first " +
+         "success and to the threshold: the first logged training mean of the last 100 episodes above 0" +
+         (spec.threshold ? " and at least " + num(*spec.threshold) + " (with at least 10 episodes)" : std::string()) +
+         ", median [min–max] over the seeds that reached it.\n\n";
+}
+
+std::string per_run_table(const ExperimentSpec& spec,
+                          const std::map<std::string, std::vector<RunSummary>>& by_setting) {
+  std::string md =
       "\nPer run:\n\n| setting | seed | state | frames | eval mean | eval median | first success | threshold |\n"
       "|---|---|---|---|---|---|---|---|\n";
   for (const auto& s : spec.settings) {
-    for (const auto& r : by_setting[s.name]) {
+    for (const auto& r : by_setting.at(s.name)) {
       const char* state = r.state == RunState::kFinished ? "finished" : r.rows.empty() ? "not started" : "unfinished";
       md += "| " + s.name + " | " + std::to_string(r.seed) + " | " + state + " | " +
             (r.rows.empty() ? "0" : frames_text(r.rows.back().frames)) + " | " +
@@ -243,7 +260,34 @@ void summarize_experiment(const ExperimentSpec& spec, const std::filesystem::pat
             (spec.threshold ? frames_text(r.threshold_frames) : std::string("–")) + " |\n";
     }
   }
-  md += milestone_table(spec, by_setting);
+  return md;
+}
+
+}  // namespace
+
+void summarize_experiment(const ExperimentSpec& spec, const std::filesystem::path& out, const std::string& command) {
+  std::map<std::string, std::vector<RunSummary>> by_setting;
+  for (const auto& s : spec.settings) by_setting[s.name];  // every setting has a row, run or not
+  for (const auto& run : experiment_runs(spec, out)) by_setting[run.setting].push_back(summarize_run(spec, run));
+
+  std::string csv = kCsvHeader;
+  std::string md = summary_preamble(spec, command) +
+                   "| setting | finished | eval mean [min–max] | eval median [min–max] | first success | threshold | "
+                   "wall (mean) | frames/s |\n|---|---|---|---|---|---|---|---|\n";
+  Chart chart{.title = "training return (mean of the last 100 episodes): mean over seeds, band min-max",
+              .x_label = "frames",
+              .y_label = "return"};
+  const std::vector<cv::Scalar> colors = {{200, 90, 20},  {30, 120, 220}, {40, 160, 40}, {60, 40, 200},
+                                          {150, 60, 150}, {20, 160, 170}, {90, 90, 90}};
+  for (std::size_t si = 0; si < spec.settings.size(); ++si) {
+    const std::string& name = spec.settings[si].name;
+    const auto& rs = by_setting.at(name);
+    const SettingSummary s = summarize_setting(rs);
+    csv += csv_row(name, rs, s);
+    md += setting_md_row(spec, name, rs, s);
+    chart.series.push_back(curve_of(name, rs, colors[si % colors.size()]));
+  }
+  md += per_run_table(spec, by_setting) + milestone_table(spec, by_setting);
   write_text_file_atomic(out / "summary.csv", csv);
   write_text_file_atomic(out / "summary.md", md);
   if (!cv::imwrite((out / "curves.png").string(), render_chart(chart))) {

@@ -1,4 +1,4 @@
-// Spin-then-park waiting for the lock-free rings (spsc_ring.h, mpmc_ring.h, buffer_pool.h), and
+// Spin-then-park waiting for the lock-free rings (spsc_ring.h, mpmc_ring.h), and
 // the cache-line constant they lay their indices out with. docs/runtime-rings.md has the proofs.
 //
 // Wake-up protocol (no lost wake-ups). A ParkingSpot belongs to one condition of one ring
