@@ -87,7 +87,7 @@ TEST(TrainConfig, JsonRoundTripKeepsEveryField) {
   EXPECT_EQ(train_config_json(back), train_config_json(c));
 }
 
-// A config.json written before a key existed (session 6's runs have no stats_min_samples) loads
+// A config.json written before a key existed (e.g. one without stats_min_samples) loads
 // with that key's default and keeps every value it does hold.
 TEST(TrainConfig, OlderFileWithoutNewerKeysLoadsWithTheirDefaults) {
   const auto path = write_temp(R"({"num_envs": 8, "kfac": {"stats_sample_fraction": 0.125, "damping": 0.02}})");

@@ -13,7 +13,7 @@
 // only when someone asks for them; Resize, when its inner chain is [MaskRegion] [Grayscale]
 // [EpisodicLife/TimeLimit] ActionRepeat, reads the two raw frames itself and makes each source row
 // in one pass (max, luma, mask) straight into the area filter (AreaResize). Every wrapper's frame()
-// stays what it always was; only where the work happens changed.
+// is the same bytes as the chain of plain wrappers would give (preprocess_equivalence_test.cpp).
 // Threading: like Env, one thread at a time.
 #pragma once
 
