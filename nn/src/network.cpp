@@ -287,13 +287,15 @@ ConstMatrixMap<Scalar> BasicNetwork<Scalar>::view(std::span<const Scalar> flat, 
 }
 
 template <typename Scalar>
-void BasicNetwork<Scalar>::forward(BasicWorkspace<Scalar>& ws, std::span<const std::uint8_t> obs, int batch) const {
+void BasicNetwork<Scalar>::forward(BasicWorkspace<Scalar>& ws, std::span<const std::uint8_t> obs, int batch,
+                                   int first) const {
   if (ws.layout_->architecture() != layout_.architecture()) {
     throw_invalid_argument("nn: forward with a workspace made for another architecture");
   }
-  if (batch < 1 || batch > ws.max_batch_) {
-    throw_invalid_argument("nn: forward batch " + std::to_string(batch) + " outside 1.." +
-                           std::to_string(ws.max_batch_));
+  if (first < 0 || batch < 1 || batch > ws.max_batch_ - first) {
+    throw_invalid_argument("nn: forward of samples " + std::to_string(first) + ".." +
+                           std::to_string(static_cast<long long>(first) + batch - 1) + " outside 0.." +
+                           std::to_string(ws.max_batch_ - 1) + " (batch " + std::to_string(batch) + ")");
   }
   if (obs.size() != static_cast<std::size_t>(batch) * layout_.input_size()) {
     throw_invalid_argument("nn: forward got " + std::to_string(obs.size()) + " input bytes, expected " +
@@ -311,8 +313,8 @@ void BasicNetwork<Scalar>::forward(BasicWorkspace<Scalar>& ws, std::span<const s
     const Index loc = info.locations;
     const auto weights = layer_params(i);
     const std::uint8_t* obs_in = obs.data();
-    const Scalar* act_in = i > 0 ? ws.conv_out_[i - 1].data() : nullptr;
     const Index in_per_sample = info.conv.in_size();
+    const Scalar* act_in = i > 0 ? ws.conv_out_[i - 1].data() + first * in_per_sample : nullptr;
     const int team = team_size;
     const Chunks ch = chunks_for(n, ws.chunk_samples_[i], team, info.macs_per_sample() * static_cast<double>(n));
     const Index chunks = ch.count;
@@ -323,7 +325,7 @@ void BasicNetwork<Scalar>::forward(BasicWorkspace<Scalar>& ws, std::span<const s
     for (Index c = 0; c < chunks; ++c) {
       const Index s0 = ch.begin(c);
       const Index ns = ch.size(c);
-      Scalar* patches = training ? ws.patches_[i].data() + s0 * loc * rows
+      Scalar* patches = training ? ws.patches_[i].data() + (first + s0) * loc * rows
                                  : ws.scratch_[static_cast<std::size_t>(detail::thread_index())].data();
       if (i == 0) {
         im2col_planar_u8<Scalar>(info.conv, obs_in + s0 * in_per_sample, static_cast<int>(ns), Scalar{1} / Scalar{255},
@@ -332,26 +334,27 @@ void BasicNetwork<Scalar>::forward(BasicWorkspace<Scalar>& ws, std::span<const s
         im2col_interleaved<Scalar>(info.conv, act_in + s0 * in_per_sample, static_cast<int>(ns), patches);
       }
       if (!training) set_ones_row(patches, rows, ns * loc);
-      MatrixMap<Scalar> out(ws.conv_out_[i].data() + s0 * loc * info.out_dim, info.out_dim, ns * loc);
+      MatrixMap<Scalar> out(ws.conv_out_[i].data() + (first + s0) * loc * info.out_dim, info.out_dim, ns * loc);
       out.noalias() = weights * ConstMatrixMap<Scalar>(patches, rows, ns * loc);
       relu_inplace(out.data(), static_cast<std::size_t>(out.size()));
     }
   }
   const LayerInfo& fc = layers[layout_.fc_layer()];
-  MatrixMap<Scalar> fc_in(ws.fc_in_.data(), fc.in_dim + 1, n);
-  fc_in.topRows(fc.in_dim) = ConstMatrixMap<Scalar>(ws.conv_out_[nc - 1].data(), fc.in_dim, n);
-  StridedMap<Scalar> hidden(ws.fc_out_.data(), fc.out_dim, n, Eigen::OuterStride<>(fc.out_dim + 1));
+  MatrixMap<Scalar> fc_in(ws.fc_in_.data() + first * (fc.in_dim + 1), fc.in_dim + 1, n);
+  fc_in.topRows(fc.in_dim) = ConstMatrixMap<Scalar>(ws.conv_out_[nc - 1].data() + first * fc.in_dim, fc.in_dim, n);
+  StridedMap<Scalar> hidden(ws.fc_out_.data() + first * (fc.out_dim + 1), fc.out_dim, n,
+                            Eigen::OuterStride<>(fc.out_dim + 1));
   const auto fc_weights = layer_params(layout_.fc_layer());
   // Split by output units: with small batches a column split would leave each thread a GEMM only
   // a few samples wide.
   split_range(team_for(team_size, fc.macs_per_sample() * static_cast<double>(n)), fc.out_dim,
               [&](Index b, Index c, int) { hidden.middleRows(b, c).noalias() = fc_weights.middleRows(b, c) * fc_in; });
   hidden = hidden.cwiseMax(Scalar{0});
-  ConstMatrixMap<Scalar> head_in(ws.fc_out_.data(), fc.out_dim + 1, n);
-  MatrixMap<Scalar>(ws.logits_.data(), layout_.num_actions(), n).noalias() =
+  ConstMatrixMap<Scalar> head_in(ws.fc_out_.data() + first * (fc.out_dim + 1), fc.out_dim + 1, n);
+  MatrixMap<Scalar>(ws.logits_.data() + first * layout_.num_actions(), layout_.num_actions(), n).noalias() =
       layer_params(layout_.policy_layer()) * head_in;
-  MatrixMap<Scalar>(ws.values_.data(), 1, n).noalias() = layer_params(layout_.value_layer()) * head_in;
-  ws.batch_ = batch;
+  MatrixMap<Scalar>(ws.values_.data() + first, 1, n).noalias() = layer_params(layout_.value_layer()) * head_in;
+  ws.batch_ = first + batch;
   ws.have_grads_ = false;
 }
 

@@ -47,15 +47,13 @@ LearnerStats Learner::update(const Rollout& rollout, const expert::ExpertBatch* 
   if (rollout.obs_bytes != layout.input_size()) throw_invalid_argument("learner: observation size mismatch");
   LearnerStats stats;
 
-  auto start = std::chrono::steady_clock::now();
-  network_.forward(rollout_ws_, rollout.obs, batch);
-  stats.seconds.forward = seconds_since(start);
+  forward_rollout(rollout, stats);
   const RolloutObservation seen = optimizer_->observe_rollout(network_, rollout_ws_, rollout);
   stats.statistics_samples = seen.samples;
   stats.seconds.fisher = seen.fisher_seconds;
   stats.seconds.statistics = seen.statistics_seconds;
 
-  start = std::chrono::steady_clock::now();
+  auto start = std::chrono::steady_clock::now();
   nn::discounted_returns<float>(rollout.rewards, rollout.dones, rollout.bootstrap_values, config_.gamma,
                                 std::span(returns_.data(), n));
   const std::span<float> d_logits(d_logits_.data(), actions * n);
@@ -103,6 +101,30 @@ LearnerStats Learner::update(const Rollout& rollout, const expert::ExpertBatch* 
   stats.seconds.step = seconds_since(start);
   if (ranks_ != nullptr && stats.report.update_index % kParameterCheckInterval == 0) check_ranks_agree(stats);
   return stats;
+}
+
+// Step 1: the rollout's forward into rollout_ws_, unless the inference thread wrote it there.
+void Learner::forward_rollout(const Rollout& rollout, LearnerStats& stats) {
+  const int batch = rollout.samples();
+  if (rollout.forward_in_learner) {
+    if (rollout_ws_.batch() != batch) {
+      throw Error(ErrorKind::kInternal, "learner: the rollout workspace holds " + std::to_string(rollout_ws_.batch()) +
+                                            " forwarded samples, the rollout " + std::to_string(batch));
+    }
+    stats.forward_reused = true;
+    return;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  if (config_.mode == TrainMode::kSynchronous) {
+    const std::size_t part = static_cast<std::size_t>(rollout.envs) * rollout.obs_bytes;
+    for (int t = 0; t < rollout.steps; ++t) {
+      network_.forward(rollout_ws_, std::span(rollout.obs).subspan(static_cast<std::size_t>(t) * part, part),
+                       rollout.envs, t * rollout.envs);
+    }
+  } else {
+    network_.forward(rollout_ws_, rollout.obs, batch);
+  }
+  stats.seconds.forward = seconds_since(start);
 }
 
 // The gradient and the reported losses, summed over the ranks in one message (the losses are

@@ -1,6 +1,7 @@
 #include "learner_thread.h"
 
 #include "wall_clock.h"
+#include "xacktr/core/error.h"
 
 namespace xacktr::runtime::detail {
 
@@ -59,6 +60,11 @@ void LearnerThread::update(Rollout& r) {
   // The learner's parameters are version r.index now (it has applied updates 0..index-1).
   const auto version = static_cast<std::uint64_t>(r.index);
   const std::uint32_t lag = version > r.policy_version ? static_cast<std::uint32_t>(version - r.policy_version) : 0;
+  if (r.forward_in_learner && version != r.policy_version) {
+    throw Error(ErrorKind::kInternal, "learner: rollout " + std::to_string(r.index) + " was forwarded with version " +
+                                          std::to_string(r.policy_version) + " of the parameters, not " +
+                                          std::to_string(version));
+  }
   const expert::ExpertBatch* batch = nullptr;
   if (expert_.source != nullptr) {
     expert_.source->next(expert_.batch, *expert_.rng, *expert_.scratch);

@@ -26,14 +26,22 @@ InferencePolicy::InferencePolicy(const nn::Architecture& arch, int batch, int th
 
 void InferencePolicy::act(std::span<const std::uint8_t> obs, std::span<float> values, std::span<std::int32_t> actions) {
   const auto from = std::chrono::steady_clock::now();
-  net_.forward(ws_, obs, static_cast<int>(values.size()));
+  const int n = static_cast<int>(values.size());
+  const bool record = record_ != nullptr && !actions.empty();
+  nn::Workspace& ws = record ? *record_ : ws_;
+  const int first = record ? recorded_ * n : 0;
+  net_.forward(ws, obs, n, first);
+  const int num_actions = net_.layout().num_actions();
   if (!actions.empty()) {
     for (int i = 0; i < draws_.skip_before; ++i) (void)action_rng_.next_u64();
-    nn::sample_actions<float>(ws_.logits(), action_rng_, actions);  // one draw per action
+    const nn::ConstMatrixMap<float> logits(ws.logits().data() + static_cast<std::ptrdiff_t>(first) * num_actions,
+                                           num_actions, n);
+    nn::sample_actions<float>(logits, action_rng_, actions);  // one draw per action
     for (int i = 0; i < draws_.skip_after; ++i) (void)action_rng_.next_u64();
   }
-  const auto v = ws_.values();
+  const auto v = ws.values().subspan(static_cast<std::size_t>(first), static_cast<std::size_t>(n));
   std::copy(v.begin(), v.end(), values.begin());
+  if (record) ++recorded_;
   seconds_ += seconds_since(from);
 }
 

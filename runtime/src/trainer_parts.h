@@ -35,6 +35,16 @@ class InferencePolicy final : public ActingPolicy {
   InferencePolicy(const nn::Architecture& arch, int batch, int threads, Rng& action_rng, ActionDraws draws = {});
 
   void act(std::span<const std::uint8_t> obs, std::span<float> values, std::span<std::int32_t> actions) override;
+  // From now on, the act() calls that sample actions forward in training mode into consecutive
+  // parts of `rollout_ws` (the k-th such call into samples k * batch..), the synchronous
+  // learner's rollout workspace, instead of this policy's own; the bootstrap calls (no actions)
+  // keep using its own. Null: its own for every call. Restarts the part count.
+  void record_into(nn::Workspace* rollout_ws) noexcept {
+    record_ = rollout_ws;
+    recorded_ = 0;
+  }
+  // act() calls written into the record_into workspace since record_into.
+  [[nodiscard]] int recorded_parts() const noexcept { return recorded_; }
   // Blocks until it holds version `at_least` or newer; returns early when the channel closes.
   void fetch(ParameterChannel& channel, std::uint64_t at_least);
   // Takes a newer published version if one is there at once.
@@ -49,6 +59,8 @@ class InferencePolicy final : public ActingPolicy {
  private:
   nn::Network net_;
   nn::Workspace ws_;
+  nn::Workspace* record_ = nullptr;
+  int recorded_ = 0;
   Rng& action_rng_;
   ActionDraws draws_;
   std::vector<float> params_;

@@ -56,6 +56,7 @@ TrainingRun::TrainingRun(TrainerParts& parts, const std::atomic<bool>& stop, std
       start_frames_(parts.book.frames),
       per_update_(parts.config.frames_per_update()),
       max_policy_lag_(parts.config.mode == TrainMode::kPipelined ? 1 : 0),
+      shared_forward_(parts.config.mode == TrainMode::kSynchronous && parts.hooks.share_rollout_forward),
       cadence_(cadence_of(parts.config)),
       content_hash_(parts.source->content_hash()),
       tty_(parts.config.progress_bar && parts.writes_files() && ::isatty(STDOUT_FILENO) != 0),
@@ -136,7 +137,9 @@ void TrainingRun::loop() {
     r.index = pushed_;
     r.policy_version = m_.policy->version();
     between_rollouts_ = false;
+    m_.policy->record_into(shared_forward_ ? &m_.learner->rollout_workspace() : nullptr);
     m_.source->collect(r, *m_.policy, pushed_ * per_update_, record);
+    r.forward_in_learner = shared_forward_ && m_.policy->recorded_parts() == r.steps;
     wait_from = Clock::now();
     learner_.hand_over(index);
     ++pushed_;
@@ -185,6 +188,7 @@ void TrainingRun::drain(std::int64_t target) {
     meter_.max_lag = std::max(meter_.max_lag, outcome.policy_lag);
     meter_.lag_sum += outcome.policy_lag;
     ++meter_.lag_count;
+    if (m_.last_stats.forward_reused) ++shared_forwards_;
     ++m_.book.update;
     m_.book.frames += per_update_;
     if (m_.last_stats.report.kind == StepReport::Kind::kSkipped) {
@@ -319,6 +323,7 @@ void TrainingRun::fill_breakdown(TimeBreakdown& t) const {
   t.waiting = waiting_;
   t.learner = static_cast<double>(learner_.busy_ns()) * 1e-9;
   t.learner_idle = learner_.idle_seconds();
+  t.shared_forwards = shared_forwards_;
   t.actor_busy = m_.source->busy_seconds();
   t.emulation = 0;
   for (std::size_t i = 0; i < t.actor_busy.size(); ++i) {

@@ -77,6 +77,9 @@ class TrainingRun {
   const std::int64_t start_frames_;
   const std::int64_t per_update_;
   const std::int64_t max_policy_lag_;
+  // Synchronous runs: the inference thread forwards the rollout into the learner's workspace
+  // as it acts (Rollout::forward_in_learner), and the learner skips its own forward.
+  const bool shared_forward_;
   const Cadence cadence_;
   const std::uint64_t content_hash_;  // of the training envs' game, which evaluations must match
   const bool tty_;
@@ -88,12 +91,13 @@ class TrainingRun {
   std::optional<MilestoneLog> milestones_;  // the writer's only, when the env declares milestones
   LearnerThread learner_;
   HealthMeter meter_;
-  std::int64_t pushed_ = 0;         // rollouts handed to the learner
-  std::int64_t checkpointed_ = -1;  // update of the newest checkpoint on disk
-  double waiting_ = 0;              // seconds waiting for parameters or a free buffer
-  bool between_rollouts_ = true;    // false while a rollout is half collected
-  bool goal_reached_ = false;       // an evaluation reached stop_at_eval_mean (the writer's; agreed on)
-  std::exception_ptr failure_;      // the first exception of the loop
+  std::int64_t pushed_ = 0;           // rollouts handed to the learner
+  std::int64_t checkpointed_ = -1;    // update of the newest checkpoint on disk
+  double waiting_ = 0;                // seconds waiting for parameters or a free buffer
+  std::int64_t shared_forwards_ = 0;  // TimeBreakdown::shared_forwards
+  bool between_rollouts_ = true;      // false while a rollout is half collected
+  bool goal_reached_ = false;         // an evaluation reached stop_at_eval_mean (the writer's; agreed on)
+  std::exception_ptr failure_;        // the first exception of the loop
 };
 
 }  // namespace xacktr::runtime::detail

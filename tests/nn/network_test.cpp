@@ -190,6 +190,69 @@ TEST(Network, ConcurrentForwardsOnSharedParameters) {
 namespace xacktr::nn {
 namespace {
 
+// Forwards of consecutive parts into one workspace (what the synchronous inference thread writes
+// into the learner's) are, bit for bit, each part's forward alone, and leave the workspace as one
+// forward of the whole would (up to float rounding: its GEMMs are of another size), so that a
+// backward over the whole batch works on them. Both the tiny net and the paper's conv stack.
+void expect_parts_are_their_own_forwards(const Architecture& arch, int part, int parts, int threads) {
+  Network net(arch);
+  init_with_biases(net, 41);
+  net.set_threads(threads);
+  const int batch = part * parts;
+  const auto obs = random_obs(net.layout(), batch, 42);
+  const std::size_t in = net.layout().input_size();
+  Workspace whole(net.layout(), batch, WorkspaceMode::kTraining);
+  Workspace in_parts(net.layout(), batch, WorkspaceMode::kTraining);
+  Workspace alone(net.layout(), part, WorkspaceMode::kTraining);
+  net.forward(whole, obs, batch);
+  for (int k = 0; k < parts; ++k) {
+    net.forward(in_parts, std::span(obs).subspan(k * part * in, part * in), part, k * part);
+    EXPECT_EQ(in_parts.batch(), (k + 1) * part);
+  }
+  const auto a = static_cast<Eigen::Index>(net.layout().num_actions());
+  for (int k = 0; k < parts; ++k) {
+    net.forward(alone, std::span(obs).subspan(k * part * in, part * in), part);
+    const Eigen::MatrixXf got = in_parts.logits().middleCols(k * part, part);
+    EXPECT_TRUE((got.array() == Eigen::MatrixXf(alone.logits()).array()).all()) << "part " << k;
+    for (int s = 0; s < part; ++s) EXPECT_EQ(in_parts.values()[k * part + s], alone.values()[s]);
+    for (std::size_t l = 0; l < net.layout().num_layers(); ++l) {
+      const auto rows = alone.layer_inputs(l).rows();
+      const Eigen::MatrixXf mine = in_parts.layer_inputs(l).middleRows(k * rows, rows);
+      EXPECT_TRUE((mine.array() == Eigen::MatrixXf(alone.layer_inputs(l)).array()).all()) << "layer " << l;
+    }
+  }
+  EXPECT_TRUE(Eigen::MatrixXf(in_parts.logits()).isApprox(Eigen::MatrixXf(whole.logits()), 1e-5F));
+  EXPECT_EQ(Eigen::MatrixXf(in_parts.logits()).rows(), a);
+  const auto d_logits = random_vector<float>(static_cast<std::size_t>(a * batch), 43);
+  std::vector<float> g_parts(net.params().size()), g_whole(net.params().size());
+  net.backward(in_parts, d_logits, {}, g_parts);
+  net.backward(whole, d_logits, {}, g_whole);
+  double diff = 0, norm = 0;
+  for (std::size_t i = 0; i < g_whole.size(); ++i) {
+    diff += std::pow(g_parts[i] - g_whole[i], 2);
+    norm += std::pow(g_whole[i], 2);
+  }
+  EXPECT_LT(std::sqrt(diff), 1e-4 * std::sqrt(norm));
+}
+
+TEST(Network, ForwardInPartsIsEachPartsOwnForward) {
+  expect_parts_are_their_own_forwards(small_arch(), 3, 4, 1);
+  expect_parts_are_their_own_forwards(small_arch(), 3, 4, 2);
+#if !defined(__SANITIZE_THREAD__)
+  expect_parts_are_their_own_forwards(Architecture::paper(6), 8, 3, 2);
+#endif
+}
+
+TEST(Network, ForwardPartsOutsideTheWorkspaceAreRejected) {
+  Network net(small_arch());
+  Workspace ws(net.layout(), 4, WorkspaceMode::kTraining);
+  const auto obs = random_obs(net.layout(), 2, 1);
+  EXPECT_THROW(net.forward(ws, obs, 2, 3), Error);  // samples 3..4 of 0..3
+  EXPECT_THROW(net.forward(ws, obs, 2, -1), Error);
+  net.forward(ws, obs, 2, 2);
+  EXPECT_EQ(ws.batch(), 4);
+}
+
 // Chunked lowering (one sample per chunk, threads splitting chunks) gives the same outputs, K-FAC
 // captures and gradients as one chunk for the whole batch.
 TEST(Network, ChunkedLoweringMatchesWholeBatch) {

@@ -82,6 +82,30 @@ TEST(Trainer, SynchronousRunIsIdenticalForEveryActorThreadCount) {
   std::filesystem::remove_all(c2.out_dir);
 }
 
+// The inference thread's forwards serve the synchronous learner: the same parameters, bit for bit,
+// as when the learner forwards the rollout itself (with and without the expert term).
+TEST(Trainer, SharedRolloutForwardChangesNoBit) {
+  for (const bool expert : {true, false}) {
+    SCOPED_TRACE(expert ? "with the expert" : "without");
+    const auto shared_config = small_config("shared-forward", kUpdates);
+    const auto own_config = small_config("own-forward", kUpdates);
+    Trainer shared(shared_config, fake_hooks(expert), false);
+    TrainerHooks own_hooks = fake_hooks(expert);
+    own_hooks.share_rollout_forward = false;
+    Trainer own(own_config, std::move(own_hooks), false);
+    (void)shared.run();
+    (void)own.run();
+    const auto a = shared.params();
+    const auto b = own.params();
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+    EXPECT_EQ(shared.time_breakdown().shared_forwards, kUpdates);
+    EXPECT_EQ(own.time_breakdown().shared_forwards, 0);
+    std::filesystem::remove_all(shared_config.out_dir);
+    std::filesystem::remove_all(own_config.out_dir);
+  }
+}
+
 TEST(Trainer, ResumeFromCheckpointContinuesBitForBit) {
   const auto straight_config = small_config("straight", kUpdates);
   const auto straight = train(straight_config, true);

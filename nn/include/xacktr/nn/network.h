@@ -172,10 +172,15 @@ class BasicNetwork {
   void set_threads(int threads) noexcept { threads_ = threads; }
   [[nodiscard]] int threads() const noexcept { return threads_; }
 
-  // Forward pass for `batch` samples (obs.size() == batch * layout().input_size(), batch in
-  // 1..ws.max_batch()). Results in ws.logits()/ws.values(). Error(kInvalidArgument) on a size
-  // mismatch or a workspace of another layout.
-  void forward(BasicWorkspace<Scalar>& ws, std::span<const std::uint8_t> obs, int batch) const;
+  // Forward pass for `batch` samples (obs.size() == batch * layout().input_size()), written as
+  // samples first..first+batch-1 of the workspace (first + batch <= ws.max_batch()); ws.batch()
+  // becomes first + batch. Results in ws.logits()/ws.values(). Samples before `first` keep what
+  // earlier calls wrote: forwards of consecutive parts (first = 0, k, 2k, ...) leave the workspace
+  // as one forward of the whole would, and each part's results are bit for bit those of a
+  // forward of that part alone (first = 0) with the same thread count. One forward of the whole
+  // batch equals them up to float rounding (its GEMMs are of another size). Error(kInvalidArgument)
+  // on a size mismatch, a range outside the workspace or a workspace of another layout.
+  void forward(BasicWorkspace<Scalar>& ws, std::span<const std::uint8_t> obs, int batch, int first = 0) const;
 
   // Backward pass of the objective whose gradient w.r.t. the outputs of the last forward() on ws
   // is d_logits (num_actions x batch, column-major) and d_values (batch; empty = zero). Any

@@ -4,7 +4,10 @@
 // rollout only, a sampled-Fisher backward pass).
 //
 // Per update, on the learner's own network and workspaces:
-//   1. forward(rollout obs), training mode
+//   1. forward(rollout obs), training mode: in synchronous mode T forwards of N (one per step,
+//      nn forward parts), which are the inference thread's own forwards bit for bit, so that
+//      when it already wrote them into rollout_workspace() (Rollout::forward_in_learner) this
+//      step is skipped with the same result; in pipelined mode one forward of T * N
 //   2. Optimizer::observe_rollout. For K-FAC, only when its statistics are due (kfac
 //      stats_interval_updates): a random
 //      subset of the rollout (kfac::statistics_sample_count(batch, config.kfac) samples, drawn
@@ -60,7 +63,8 @@ struct LearnerStats {
   double entropy = 0;
   double expert_loss = 0;  // -(1/k) sum adv_expert log pi(a_expert | s_expert)
   StepReport report;
-  int statistics_samples = 0;  // rollout samples that entered the optimizer's statistics (0: none)
+  int statistics_samples = 0;   // rollout samples that entered the optimizer's statistics (0: none)
+  bool forward_reused = false;  // the rollout forward was the inference thread's (forward_in_learner)
   LearnerPhaseSeconds seconds;
 };
 
@@ -74,8 +78,15 @@ class Learner {
           std::uint64_t seed, Communicator* ranks = nullptr);
   ~Learner();
 
-  // One update. `expert` may be null (plain ACKTR) or hold the minibatch to merge.
+  // One update. `expert` may be null (plain ACKTR) or hold the minibatch to merge. With
+  // rollout.forward_in_learner, rollout_workspace() must hold that forward (batch() ==
+  // rollout.samples()), else Error(kInternal).
   LearnerStats update(const Rollout& rollout, const expert::ExpertBatch* expert);
+
+  // The workspace step 1 forwards the rollout into. Threading: the synchronous inference thread
+  // writes it (InferencePolicy::record_into) only while the learner thread waits for the rollout
+  // it then hands over; nobody else touches it.
+  [[nodiscard]] nn::Workspace& rollout_workspace() noexcept { return rollout_ws_; }
 
   [[nodiscard]] std::span<const float> params() const noexcept { return network_.params(); }
   [[nodiscard]] const nn::Network& network() const noexcept { return network_; }
@@ -90,6 +101,7 @@ class Learner {
 
  private:
   static constexpr std::size_t kReportedLosses = 4;  // summed after the gradient
+  void forward_rollout(const Rollout& rollout, LearnerStats& stats);
   void sum_across_ranks(LearnerStats& stats);
   void check_ranks_agree(const LearnerStats& stats);
 

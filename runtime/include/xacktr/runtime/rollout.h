@@ -17,6 +17,11 @@ struct Rollout {
   std::size_t obs_bytes = 0;
   std::uint64_t policy_version = 0;  // parameter version the actions were sampled with
   std::int64_t index = 0;            // rollouts since the start of the run
+  // The learner's rollout workspace already holds the forward of obs, step by step (T forwards
+  // of N, nn forward parts t * N), under the parameters of policy_version: written by the
+  // synchronous inference thread while it acted (Learner::rollout_workspace), so the learner
+  // skips its own rollout forward.
+  bool forward_in_learner = false;
 
   std::vector<std::uint8_t> obs;        // T*N*obs_bytes
   std::vector<std::int32_t> actions;    // T*N

@@ -62,6 +62,7 @@ struct TimeBreakdown {
   std::vector<double> actor_busy;  // the same per actor thread (ExperienceSource::busy_seconds; 0 actor threads:
                                    // one entry, the inference thread's stepping, which is then also in `acting`)
   double wall = 0;
+  std::int64_t shared_forwards = 0;  // updates whose rollout forward was the inference thread's (synchronous)
 };
 
 // One runtime-health report, made on the inference thread at every logged update (the cadence of
@@ -115,6 +116,10 @@ struct TrainerHooks {
   // evenly, else Error(kInvalidArgument)), rank 0 alone writes out_dir and evaluates, and every
   // rank ends with the same parameters. make_experience_source then makes the rank's share.
   std::unique_ptr<Communicator> ranks;
+  // Synchronous mode: the inference thread's forwards of a rollout (training mode, into the
+  // learner's workspace) serve the learner, which then skips its own rollout forward; the
+  // parameters come out bit for bit the same either way (tests turn it off to check that).
+  bool share_rollout_forward = true;
 };
 
 class Trainer {
