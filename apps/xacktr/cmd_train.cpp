@@ -228,12 +228,18 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
     std::snprintf(part, sizeof part, "%s%.1f", i == 0 ? "" : " ", t.actor_busy[i]);
     per_thread += part;
   }
-  std::printf("  emulation + preprocessing: %.1f s (%s: %s s)\n", t.emulation,
-              used.actor_threads > 0 ? "actor threads" : "on the inference thread", per_thread.c_str());
+  // busy shares: the inference thread's own first when it steps a share (TimeBreakdown::actor_busy)
+  const bool own_share = t.actor_busy.size() > static_cast<std::size_t>(used.actor_threads);
+  const char* shares = !own_share               ? "actor threads"
+                       : used.actor_threads > 0 ? "inference thread, actor threads"
+                                                : "on the inference thread";
+  const char* steps = used.actor_threads == 0 ? "stepping them itself"
+                      : own_share             ? "stepping its share, then waiting for the actor threads"
+                                              : "waiting for the actor threads";
+  std::printf("  emulation + preprocessing: %.1f s (%s: %s s)\n", t.emulation, shares, per_thread.c_str());
   std::printf(
       "  inference thread: inference %.1f s, env steps %.1f s (%s), waiting for the learner %.1f s, other %.1f s\n",
-      t.inference, t.acting, used.actor_threads > 0 ? "waiting for the actor threads" : "stepping them itself",
-      t.waiting, other);
+      t.inference, t.acting, steps, t.waiting, other);
   std::printf("  learner thread: busy %.1f s, idle %.1f s\n", t.learner, t.learner_idle);
   std::printf("checkpoint: %s\n", trainer.checkpoint_path().string().c_str());
   if (!a.plot.empty()) {

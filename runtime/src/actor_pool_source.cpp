@@ -14,8 +14,10 @@ ActorPoolSource::ActorPoolSource(std::vector<std::unique_ptr<emu::Env>> envs, Ac
     : options_(std::move(options)) {
   if (options_.frame_skip < 1) throw_invalid_argument("frame_skip must be at least 1");
   const int n = static_cast<int>(envs.size());
-  ActorPoolOptions pool_options{
-      .threads = options_.actor_threads, .seed = options_.seed, .first_env_index = options_.first_env_index};
+  ActorPoolOptions pool_options{.threads = options_.actor_threads,
+                                .seed = options_.seed,
+                                .caller_steps = options_.caller_steps,
+                                .first_env_index = options_.first_env_index};
   if (options_.resetter) {
     for (int i = 0; i < n; ++i) reset_rngs_.emplace_back(episode_seed(options_.seed, options_.first_env_index + i, -1));
     pool_options.reset_fn = [this](int i, emu::Env& env, std::uint64_t seed) {

@@ -82,6 +82,7 @@ std::unique_ptr<ExperienceSource> actor_pool_source(const detail::TrainerParts& 
   for (int i = 0; i < m.local_envs; ++i) envs.push_back(m.make_env(first + i));
   return std::make_unique<ActorPoolSource>(
       std::move(envs), ActorPoolSourceOptions{.actor_threads = m.config.actor_threads,
+                                              .caller_steps = m.config.mode == TrainMode::kSynchronous,
                                               .seed = m.config.seed,
                                               .frame_skip = m.config.preprocess.frame_skip,
                                               .first_env_index = first,

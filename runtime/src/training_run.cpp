@@ -229,10 +229,18 @@ void TrainingRun::log_update() {
 }
 
 // Blocked time of the inference thread so far: waiting for parameters or a buffer, and (with
-// stepping threads) for the envs' steps.
+// stepping threads) for the envs' steps, less the share it stepped itself.
 double TrainingRun::stepping_blocked() const {
+  if (m_.source->threads() == 0) return waiting_;
   const double stepping = m_.source->stepping_seconds() - stepping_at_start_;
-  return waiting_ + (m_.source->threads() > 0 ? stepping : 0.0);
+  const std::vector<double> busy = m_.source->busy_seconds();
+  const double own = driver_share(busy) ? busy[0] - actor_busy_at_start_[0] : 0.0;
+  return waiting_ + std::max(0.0, stepping - own);
+}
+
+// Whether busy_seconds() starts with the driving (inference) thread's own share.
+bool TrainingRun::driver_share(const std::vector<double>& busy) const {
+  return busy.size() > static_cast<std::size_t>(m_.source->threads());
 }
 
 void TrainingRun::report_health() {
@@ -249,8 +257,9 @@ void TrainingRun::report_health() {
       {"learner", busy_share(static_cast<double>(learner_busy_ns - meter_.learner_busy_ns) * 1e-9, interval)});
   // Actors last: a consumer that cuts a long list (the DDS sample keeps 64) loses actors only.
   const std::vector<double> actor_busy = m_.source->busy_seconds();
+  const std::size_t first_actor = driver_share(actor_busy) ? 1 : 0;  // the inference thread's share is its own
   for (int t = 0; t < m_.source->threads(); ++t) {
-    const auto u = static_cast<std::size_t>(t);
+    const auto u = static_cast<std::size_t>(t) + first_actor;
     h.threads.push_back({"actor-" + std::to_string(t), busy_share(actor_busy[u] - meter_.actor_busy[u], interval)});
   }
   h.parameter_version = m_.channel->version();

@@ -69,6 +69,7 @@ class TrainingRun {
   [[noreturn]] void stop_on_failure(const std::exception_ptr& learner_failure);
   void fill_breakdown(TimeBreakdown& breakdown) const;
   [[nodiscard]] double stepping_blocked() const;
+  [[nodiscard]] bool driver_share(const std::vector<double>& busy) const;
 
   TrainerParts& m_;
   const TrainConfig& config_;

@@ -122,7 +122,7 @@ CYCLONEDDS_URI=$loopback "$xacktr" metrics watch --plain --domain "$domain" --ru
 watch_pid=$!
 # --dds-wait: training starts once both subscribers are matched, so no best-effort sample is lost.
 expect_rc 0 "train publishes metrics" env -u CYCLONEDDS_URI "$xacktr" train \
-  --config "$work/log_every_update.json" --env maze:my-way-home-very-sparse --envs 2 --frames 480 \
+  --config "$work/log_every_update.json" --env maze:my-way-home-very-sparse --envs 4 --frames 960 \
   --out "$work/$health_run" --dds-domain "$domain" --dds-wait 60 --expert "$work/e.xexp" --expert-advantage simple
 sleep 1  # the last samples cross the loopback interface
 kill -TERM "$record_pid" "$watch_pid"

@@ -460,11 +460,13 @@ TEST(Trainer, SynchronousHealthHasNoParameterLagAndAlternatingThreads) {
   EXPECT_GT(t.acting, 0.0);
   EXPECT_GT(t.learner, 0.0);
   EXPECT_GT(t.emulation, 0.0);
-  ASSERT_EQ(t.actor_busy.size(), 2U);
-  EXPECT_DOUBLE_EQ(t.emulation, t.actor_busy[0] + t.actor_busy[1]);
+  // Synchronous: the inference thread steps the first share itself, then the two actor threads.
+  ASSERT_EQ(t.actor_busy.size(), 3U);
+  EXPECT_GT(t.actor_busy[0], 0.0);
+  EXPECT_DOUBLE_EQ(t.emulation, t.actor_busy[0] + t.actor_busy[1] + t.actor_busy[2]);
   EXPECT_LE(t.acting + t.inference + t.waiting, t.wall);
   EXPECT_LE(t.learner + t.learner_idle, t.wall);
-  // Each actor thread steps only while the inference thread waits in ActorPool::step.
+  // Every share is stepped only while the inference thread is in ActorPool::step.
   for (double busy : t.actor_busy) EXPECT_LE(busy, t.acting);
   std::filesystem::remove_all(c.out_dir);
 }

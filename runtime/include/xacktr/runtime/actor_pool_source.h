@@ -19,7 +19,11 @@
 namespace xacktr::runtime {
 
 struct ActorPoolSourceOptions {
-  int actor_threads = 1;   // ActorPoolOptions::threads
+  int actor_threads = 1;  // ActorPoolOptions::threads
+  // ActorPoolOptions::caller_steps: the driving thread steps the first share itself instead of
+  // sleeping through each step (the synchronous trainer: its inference thread has nothing else
+  // to do then).
+  bool caller_steps = false;
   std::uint64_t seed = 0;  // run seed: episode reset seeds and reset draws
   int frame_skip = 1;      // raw frames per agent step, for EpisodeRecord::frames
   // Data-parallel runs: the run's index of env 0 (ActorPoolOptions::first_env_index) and the

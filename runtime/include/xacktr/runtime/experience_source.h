@@ -52,10 +52,12 @@ class ExperienceSource {
   // continues from the envs' current states.
   virtual void collect(Rollout& r, ActingPolicy& policy, std::int64_t frames_before, const EpisodeSink& episodes) = 0;
 
-  // Threads that step envs for this source (0: the driving thread steps them inside collect()).
+  // Threads that step envs for this source besides the driving thread (0: the driving thread
+  // steps them all inside collect()).
   [[nodiscard]] virtual int threads() const = 0;
-  // Per stepping thread, seconds spent stepping envs since construction (one entry with 0
-  // threads). Any thread.
+  // Per stepping share, seconds spent stepping envs since construction: threads() entries, one
+  // per thread, preceded by the driving thread's own when it steps a share inside collect()
+  // (always with 0 threads). Any thread.
   [[nodiscard]] virtual std::vector<double> busy_seconds() const = 0;
   // Seconds the driving thread spent inside collect() waiting for (or doing) env steps, since
   // construction: collect()'s time minus the policy calls.

@@ -59,8 +59,9 @@ struct TimeBreakdown {
   double learner = 0;              // learner thread: updates
   double learner_idle = 0;         // learner thread: waiting for rollouts
   double emulation = 0;            // actor threads: stepping the envs (emulation + preprocessing + resets), summed
-  std::vector<double> actor_busy;  // the same per actor thread (ExperienceSource::busy_seconds; 0 actor threads:
-                                   // one entry, the inference thread's stepping, which is then also in `acting`)
+  std::vector<double> actor_busy;  // the same per stepping share (ExperienceSource::busy_seconds): the inference
+                                   // thread's own first when it steps a share (0 actor threads, or synchronous
+                                   // mode), which is then also in `acting`; then one per actor thread
   double wall = 0;
   std::int64_t shared_forwards = 0;  // updates whose rollout forward was the inference thread's (synchronous)
 };
