@@ -110,9 +110,10 @@ int main(int argc, char** argv) {
       c.middleCols(c0, c1 - c0).noalias() = a * b.middleCols(c0, c1 - c0);
     }
   };
-#if defined(_OPENMP)
-  omp_set_num_threads(1);  // the roof's inner GEMMs run single-threaded, as nn's do
-#endif
+  // Eigen's kernels never start threads of their own (EIGEN_DONT_PARALLELIZE), so the roof's and
+  // nn's GEMMs are single-threaded inside their teams. Nothing lowers this thread's OpenMP team
+  // size: nn workspaces size their per-thread scratch for it when constructed (network.h), and a
+  // workspace made under omp_set_num_threads(1) would run every "2-thread" forward on one thread.
 
   nn::Network net(nn::Architecture::paper(opt.actions));
   Rng rng(1);

@@ -303,6 +303,7 @@ void BasicNetwork<Scalar>::forward(BasicWorkspace<Scalar>& ws, std::span<const s
   }
   const int team_size =
       std::clamp(threads_ > 0 ? threads_ : detail::max_threads(), 1, static_cast<int>(ws.scratch_.size()));
+  const detail::TeamSizeScope team_scope(team_size);  // the lowering loops' teams too
   const auto& layers = layout_.layers();
   const std::size_t nc = layout_.num_convs();
   const Index n = batch;
@@ -383,6 +384,7 @@ void BasicNetwork<Scalar>::backward(BasicWorkspace<Scalar>& ws, std::span<const 
   }
   const int team_size =
       std::clamp(threads_ > 0 ? threads_ : detail::max_threads(), 1, static_cast<int>(ws.scratch_.size()));
+  const detail::TeamSizeScope team_scope(team_size);  // the lowering loops' teams too
   const bool acc = options.accumulate;
   const auto& layers = layout_.layers();
   const std::size_t nc = layout_.num_convs();

@@ -23,15 +23,33 @@ namespace xacktr::nn::detail {
 // Elements a lowering loop must touch before it is split across threads.
 inline constexpr std::size_t kParallelMinElements = std::size_t{1} << 17U;
 
-// Sets the OpenMP team size for parallel regions started by the calling thread (its own ICV; other
-// threads are unaffected). threads <= 0 leaves the current setting.
-inline void use_threads(int threads) noexcept {
+// For its lifetime, parallel regions the calling thread starts without a num_threads clause (the
+// lowering loops of layers.cpp) get `threads` threads, as the network's own regions do; the
+// thread's previous setting comes back at the end. Without it a network set to one thread still
+// forked the OpenMP default team in every im2col call (on 2 cores a forward at batch 32 ran at 0.6x
+// of one thread's speed). Only the team size changes, never the results: those loops split rows
+// of copies, not sums.
+class TeamSizeScope {
+ public:
+  explicit TeamSizeScope(int threads) noexcept {
 #if defined(_OPENMP)
-  if (threads > 0) omp_set_num_threads(threads);
+    previous_ = omp_get_max_threads();
+    omp_set_num_threads(threads);
 #else
-  (void)threads;
+    (void)threads;
 #endif
-}
+  }
+  ~TeamSizeScope() {
+#if defined(_OPENMP)
+    omp_set_num_threads(previous_);
+#endif
+  }
+  TeamSizeScope(const TeamSizeScope&) = delete;
+  TeamSizeScope& operator=(const TeamSizeScope&) = delete;
+
+ private:
+  int previous_ = 1;
+};
 
 // Team size a parallel region started now by the calling thread would get (1 without OpenMP).
 inline int max_threads() noexcept {
