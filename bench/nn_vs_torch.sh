@@ -127,5 +127,5 @@ for name, runs, rf, rfb in rows:
           f" {(spread(rf, '{:.2f}') + 'x') if rf else '':>17s} |"
           f" {spread(col('fb', 0), '{:.0f}'):>18s} {pct(col('fb', 1)):>18s}"
           f" {(spread(rfb, '{:.2f}') + 'x') if rfb else '':>17s}")
-print("Goal (issue #5): forward >= 70 % of roof, forward+backward >= 50 %, ahead of PyTorch.")
+print("Goals: forward >= 70 % of the same-run roof, forward+backward >= 60 %, ahead of PyTorch; compare only runs on a quiet machine.")
 EOF
