@@ -300,7 +300,7 @@ int run(int argc, char** argv) {
   if (o.with_expert) sampler = make_sampler(o, base);
   if (o.limits)
     train_bench::print_limits(train_bench::measure_limits(base, o.envs, o.limit_seconds, sampler.get()),
-                              base.preprocess.frame_skip, o.envs, base.rollout_steps);
+                              base.preprocess.frame_skip, o.envs, base.rollout_steps, base.nn_threads);
   if (!o.train) return 0;
 
   struct Case {

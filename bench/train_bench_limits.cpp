@@ -133,8 +133,11 @@ Limits measure_limits(const rt::TrainConfig& base, int envs, double limit_second
   return l;
 }
 
-void print_limits(const Limits& l, int skip, int envs, int steps) {
-  std::printf("\nA. machine limits, one thread per stage (best batch over the measuring time), agent steps/s:\n");
+void print_limits(const Limits& l, int skip, int envs, int steps, int nn_threads) {
+  std::printf(
+      "\nA. machine limits, each stage alone (envs on one thread, the network on %d nn thread(s); best batch over "
+      "the measuring time), agent steps/s:\n",
+      nn_threads);
   std::printf("  %-58s %10.0f  (%.0f raw frames/s)\n", "emulation only: core env, 1 raw frame per step / skip",
               l.core_frames_per_second / skip, l.core_frames_per_second);
   std::printf("  %-58s %10.0f  (%.0f frames/s)\n", "preprocessed env stack (emulation + preprocessing)",
@@ -166,7 +169,9 @@ void print_limits(const Limits& l, int skip, int envs, int steps) {
         "slowest stage: %s\n",
         e == 0 ? "no expert" : "expert   ", sync, sync * skip, piped, piped * skip, bound);
   }
-  std::printf("     (bounds assume one free core per stage; the 2 cores are shared by all threads and other jobs)\n");
+  std::printf(
+      "     (bounds assume each stage has its threads' cores to itself; the stages share the machine's cores, with\n"
+      "     each other and with other jobs)\n");
 }
 
 }  // namespace train_bench

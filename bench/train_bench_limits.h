@@ -21,7 +21,7 @@ struct Limits {
 Limits measure_limits(const xacktr::runtime::TrainConfig& base, int envs, double limit_seconds,
                       const xacktr::expert::ExpertSampler* sampler);
 
-// Part A's report; skip = frame skip, steps = rollout steps.
-void print_limits(const Limits& l, int skip, int envs, int steps);
+// Part A's report; skip = frame skip, steps = rollout steps, nn_threads = the network's team.
+void print_limits(const Limits& l, int skip, int envs, int steps, int nn_threads);
 
 }  // namespace train_bench
