@@ -431,6 +431,35 @@ void add_kfac_keys(std::vector<ConfigKey>& k) {
       "relative tolerance of the truncated G side (0: dense)"));
 }
 
+// preprocess.mask: null (the env's HUD) or [x, y, width, height] in raw-frame pixels, each
+// 0..4096 (MaskRegion clips it to the frame).
+ConfigKey mask_key() {
+  ConfigKey k{.path = "preprocess.mask", .range = "null or [x, y, width, height], each 0..4096"};
+  k.read = [](TrainConfig& c, const json& v) {
+    if (v.is_null()) {
+      c.preprocess.mask.reset();
+      return;
+    }
+    if (!v.is_array() || v.size() != 4) {
+      throw_invalid_argument("must be null or [x, y, width, height], got " + v.dump());
+    }
+    std::array<int, 4> r{};
+    for (std::size_t i = 0; i < r.size(); ++i) {
+      r[i] = get_integer<int>(v[i]);
+      if (r[i] < 0 || r[i] > 4096) throw_invalid_argument("values must be 0..4096, got " + v.dump());
+    }
+    c.preprocess.mask = emu::Rect{.x = r[0], .y = r[1], .width = r[2], .height = r[3]};
+  };
+  k.write = [](const TrainConfig& c) {
+    if (!c.preprocess.mask) return json(nullptr);
+    const emu::Rect& m = *c.preprocess.mask;
+    return json::array({m.x, m.y, m.width, m.height});
+  };
+  k.check = [](const TrainConfig&) {};
+  return std::move(k).described(
+      "with mask_hud, the region to black out instead of the env's HUD, in raw-frame pixels; null: the env's HUD");
+}
+
 void add_preprocess_keys(std::vector<ConfigKey>& k) {
   k.push_back(number("preprocess.frame_skip", [](TrainConfig & c) -> auto& { return c.preprocess.frame_skip; },
                      {.lo = 1, .hi = 64})
@@ -464,6 +493,7 @@ void add_preprocess_keys(std::vector<ConfigKey>& k) {
   k.push_back(plain(
                   "preprocess.mask_hud", [](TrainConfig & c) -> auto& { return c.preprocess.mask_hud; })
                   .described("black out the game's score and lives area before resizing"));
+  k.push_back(mask_key());
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "xacktr/runtime/trainer.h"
 
+#include <optional>
 #include <string>
 
 #include "trainer_parts.h"
@@ -9,6 +10,7 @@
 #include "xacktr/core/file_io.h"
 #include "xacktr/core/log.h"
 #include "xacktr/emu/registry.h"
+#include "xacktr/emu/wrapper.h"
 #include "xacktr/expert/dataset_io.h"
 #include "xacktr/expert/state_reset.h"
 #include "xacktr/nn/losses.h"
@@ -71,6 +73,47 @@ void TrainerParts::save_checkpoint() const {
 }  // namespace detail
 
 namespace {
+
+bool same_rect(const std::optional<emu::Rect>& a, const std::optional<emu::Rect>& b) {
+  return a.has_value() == b.has_value() &&
+         (!a || (a->x == b->x && a->y == b->y && a->width == b->width && a->height == b->height));
+}
+
+std::string rect_text(const std::optional<emu::Rect>& r) {
+  if (!r) return "none";
+  return "[" + std::to_string(r->x) + ", " + std::to_string(r->y) + ", " + std::to_string(r->width) + ", " +
+         std::to_string(r->height) + "]";
+}
+
+// What makes the dataset's observations differ from the ones this run's agent sees ("" when
+// nothing does): the expert batches hold the stacks the expert saw under the dataset's own
+// preprocessing. `hud` is the core env's HUD (what mask_hud masks without an explicit mask).
+// Sticky actions, no-op starts and episode limits change the dynamics, not what an observation
+// means, so they may differ.
+std::string observation_mismatch(const emu::PreprocessConfig& dataset, const emu::PreprocessConfig& run,
+                                 const std::optional<emu::Rect>& hud) {
+  auto differs = [](const std::string& what, const std::string& a, const std::string& b) {
+    return what + " " + a + " (this run: " + b + ")";
+  };
+  auto number = [](int v) { return std::to_string(v); };
+  auto flag = [](bool v) { return std::string(v ? "true" : "false"); };
+  auto masked = [&hud](const emu::PreprocessConfig& p) { return p.mask_hud ? (p.mask ? p.mask : hud) : std::nullopt; };
+  if (dataset.frame_skip != run.frame_skip)
+    return differs("frame_skip", number(dataset.frame_skip), number(run.frame_skip));
+  if (dataset.max_pool != run.max_pool) return differs("max_pool", flag(dataset.max_pool), flag(run.max_pool));
+  if (dataset.grayscale != run.grayscale) return differs("grayscale", flag(dataset.grayscale), flag(run.grayscale));
+  if (!same_rect(masked(dataset), masked(run))) {
+    return differs("the masked region", rect_text(masked(dataset)), rect_text(masked(run)));
+  }
+  if (dataset.width != run.width || dataset.height != run.height) {
+    return differs("the size", number(dataset.width) + "x" + number(dataset.height),
+                   number(run.width) + "x" + number(run.height));
+  }
+  if (dataset.frame_stack != run.frame_stack) {
+    return differs("frame_stack", number(dataset.frame_stack), number(run.frame_stack));
+  }
+  return {};
+}
 
 // The default experience source: this rank's envs (all config.num_envs for one process) in this
 // process, rank r holding the run's envs [r n, (r + 1) n).
@@ -146,6 +189,13 @@ Trainer::Trainer(TrainConfig config, TrainerHooks hooks, bool resume) : config_(
   std::shared_ptr<const expert::ExpertStateResetter> resetter;
   if (!m.hooks.expert_source && !config_.expert_path.empty()) {
     const auto dataset = expert::read_dataset(config_.expert_path);
+    if (const std::string why =
+            observation_mismatch(dataset.meta.preprocess, config_.preprocess, emu::innermost(*probe).spec().hud);
+        !why.empty()) {
+      throw_bad_input(config_.expert_path, "its observations were made with " + why +
+                                               ": the expert's stacks would not be the agent's (re-record or "
+                                               "re-solve it with this run's preprocessing)");
+    }
     auto sampler = std::make_shared<expert::ExpertSampler>(
         dataset, expert::SamplerOptions{.gamma = config_.gamma, .clip_rewards = config_.clip_rewards},
         config_.expert_path);

@@ -33,6 +33,15 @@ expect_rc 0 "expert replay verifies" "$xacktr" expert replay "$work/e.xexp"
 expect_rc 0 "train" "$xacktr" train --env maze:my-way-home-very-sparse --expert "$work/e.xexp" --envs 2 \
   --frames 320 --out "$work/run" --no-dds --expert-advantage simple
 expect_rc 0 "eval" "$xacktr" eval "$work/run" --episodes 1
+# The expert's stacks must be the agent's: another frame skip is refused naming the file; a mask
+# flag that masks nothing on this env (the maze has no HUD) is not a difference.
+expect_rc 3 "an expert of another frame skip" "$xacktr" train --env maze:my-way-home-very-sparse \
+  --expert "$work/e.xexp" --envs 2 --frames 160 --out "$work/run-skip" --no-dds --set preprocess.frame_skip=2
+grep -q "e.xexp: its observations were made with frame_skip 4 (this run: 2)" "$work/out.txt" ||
+  { echo "FAIL: frame-skip mismatch message"; cat "$work/out.txt"; failures=$((failures + 1)); }
+expect_rc 0 "an expert with an equivalent mask setting" "$xacktr" train --env maze:my-way-home-very-sparse \
+  --expert "$work/e.xexp" --envs 2 --frames 160 --out "$work/run-nomask" --no-dds --set preprocess.mask_hud=false \
+  --expert-advantage simple
 expect_rc 0 "train --set" "$xacktr" train --env maze:my-way-home-very-sparse --expert "$work/e.xexp" --envs 2 \
   --frames 160 --out "$work/run-set" --no-dds --set kfac.kl_clip=0.01 --set eval_episodes=3
 if grep -q '"kl_clip": 0.01,' "$work/run-set/config.json" && grep -q '"eval_episodes": 3' "$work/run-set/config.json"; then

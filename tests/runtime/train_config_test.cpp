@@ -89,6 +89,27 @@ TEST(TrainConfig, JsonRoundTripKeepsEveryField) {
 
 // A config.json written before a key existed (e.g. one without stats_min_samples) loads
 // with that key's default and keeps every value it does hold.
+// preprocess.mask: an explicit region instead of the env's HUD, written back as it was read.
+TEST(TrainConfig, MaskRegionRoundTripsAndBadOnesAreRejected) {
+  const auto path = write_temp(R"({"preprocess": {"mask": [0, 0, 256, 8]}})");
+  const TrainConfig c = load_train_config(path);
+  std::filesystem::remove(path);
+  ASSERT_TRUE(c.preprocess.mask.has_value());
+  EXPECT_EQ(c.preprocess.mask->y, 0);
+  EXPECT_EQ(c.preprocess.mask->width, 256);
+  EXPECT_EQ(c.preprocess.mask->height, 8);
+  const TrainConfig again = parse_train_config(train_config_json(c), "config.json");
+  ASSERT_TRUE(again.preprocess.mask.has_value());
+  EXPECT_EQ(again.preprocess.mask->height, 8);
+  EXPECT_FALSE(TrainConfig{}.preprocess.mask.has_value());
+  EXPECT_EQ(parse_train_config(train_config_json(TrainConfig{}), "config.json").preprocess.mask.has_value(), false);
+  EXPECT_NE(error_of(R"({"preprocess": {"mask": [0, 0, 8]}})").find("preprocess: mask: must be null or"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"preprocess": {"mask": [0, -1, 8, 8]}})").find("values must be 0..4096"), std::string::npos);
+  EXPECT_NE(error_of(R"({"preprocess": {"mask": "hud"}})").find("preprocess: mask: must be null or"),
+            std::string::npos);
+}
+
 TEST(TrainConfig, OlderFileWithoutNewerKeysLoadsWithTheirDefaults) {
   const auto path = write_temp(R"({"num_envs": 8, "kfac": {"stats_sample_fraction": 0.125, "damping": 0.02}})");
   const TrainConfig c = load_train_config(path);
