@@ -66,10 +66,14 @@ std::filesystem::path ensure_dataset(const runtime::ExperimentSpec& spec, const 
   std::printf("dataset: %s, %d episodes (xacktr expert solve)\n", spec.dataset_env.c_str(), spec.dataset_episodes);
   std::fflush(stdout);
   const auto log = dir / "dataset.log";
-  wait_for(spawn_self({"expert", "solve", spec.dataset_env, "--episodes", std::to_string(spec.dataset_episodes),
-                       "--out", path.string()},
-                      log),
-           "xacktr expert solve", log);
+  std::vector<std::string> args = {
+      "expert", "solve", spec.dataset_env, "--episodes", std::to_string(spec.dataset_episodes), "--out", path.string()};
+  if (!spec.dataset_mask.empty()) {
+    std::string m;
+    for (const int v : spec.dataset_mask) m += (m.empty() ? "" : ",") + std::to_string(v);
+    args.insert(args.end(), {"--mask", m});
+  }
+  wait_for(spawn_self(args, log), "xacktr expert solve", log);
   return path;
 }
 

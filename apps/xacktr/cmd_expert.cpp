@@ -41,6 +41,7 @@ struct ExpertArgs {
   // Preprocessing of a solved dataset (the agent must train with the same for state resets).
   double sticky_action_prob = 0.0;
   int noop_max = 0;
+  std::vector<int> mask;  // x, y, width, height: the region to mask instead of the env's HUD
   // Cartridge route search (docs/expert.md "Cartridge route solver").
   std::string cell;  // "room,x/8,y/8,inventory"; empty = the cartridge's defaults
   int iterations = 20000;
@@ -61,6 +62,8 @@ void run_solve(const ExpertArgs& a) {
   emu::PreprocessConfig preprocess;
   preprocess.sticky_action_prob = a.sticky_action_prob;
   preprocess.noop_max = a.noop_max;
+  if (!a.mask.empty())
+    preprocess.mask = emu::Rect{.x = a.mask[0], .y = a.mask[1], .width = a.mask[2], .height = a.mask[3]};
   const auto meta = expert::make_meta(a.env, {}, preprocess);
   expert::SolveReport report;
   expert::ExpertDataset dataset;
@@ -201,6 +204,13 @@ void add_expert_command(CLI::App& app) {
       ->check(CLI::Range(0.0, 0.99));
   solve->add_option("--noop-max", a->noop_max, "Random no-op start of the dataset's preprocessing (0 = none)")
       ->check(CLI::Range(0, 1000));
+  solve
+      ->add_option("--mask", a->mask,
+                   "Region the dataset's preprocessing masks instead of the env's HUD: X,Y,WIDTH,HEIGHT in raw-frame "
+                   "pixels (train with the same preprocess.mask)")
+      ->delimiter(',')
+      ->expected(4)
+      ->check(CLI::Range(0, 4096));
   solve->add_option("--cell", a->cell,
                     "route search: cell dimensions, e.g. room,x/8,y/8,inventory (default: from the info)");
   solve->add_option("--iterations", a->iterations, "route search: explore phases per episode")

@@ -88,12 +88,18 @@ void parse_spec(const json& root, ExperimentSpec& spec) {
              if (key == "seeds") spec.seeds = value.get<std::vector<std::uint64_t>>();
              if (key == "threshold") spec.threshold = value.get<double>();
              if (key == "dataset") {
-               for_keys(value, "dataset", {"env", "episodes"}, [&](const std::string& k, const json& v) {
+               for_keys(value, "dataset", {"env", "episodes", "mask"}, [&](const std::string& k, const json& v) {
                  if (k == "env") spec.dataset_env = v.get<std::string>();
                  if (k == "episodes") spec.dataset_episodes = v.get<int>();
+                 if (k == "mask") spec.dataset_mask = v.get<std::vector<int>>();
                });
                if (spec.dataset_env.empty() || spec.dataset_episodes < 1) {
                  throw_invalid_argument("dataset needs an env and episodes >= 1");
+               }
+               if (!spec.dataset_mask.empty() &&
+                   (spec.dataset_mask.size() != 4 || std::any_of(spec.dataset_mask.begin(), spec.dataset_mask.end(),
+                                                                 [](int v) { return v < 0 || v > 4096; }))) {
+                 throw_invalid_argument("dataset mask must be [x, y, width, height], each 0..4096");
                }
              }
              if (key == "eval") {

@@ -42,6 +42,16 @@ grep -q "e.xexp: its observations were made with frame_skip 4 (this run: 2)" "$w
 expect_rc 0 "an expert with an equivalent mask setting" "$xacktr" train --env maze:my-way-home-very-sparse \
   --expert "$work/e.xexp" --envs 2 --frames 160 --out "$work/run-nomask" --no-dds --set preprocess.mask_hud=false \
   --expert-advantage simple
+# expert solve --mask: the dataset masks a region; a run must mask the same one (preprocess.mask).
+expect_rc 0 "expert solve --mask" "$xacktr" expert solve maze:my-way-home-very-sparse --episodes 1 --mask 0,0,16,8 \
+  --out "$work/masked.xexp"
+expect_rc 3 "an expert with another masked region" "$xacktr" train --env maze:my-way-home-very-sparse \
+  --expert "$work/masked.xexp" --envs 2 --frames 160 --out "$work/run-m1" --no-dds
+grep -q "masked region \[0, 0, 16, 8\] (this run: none)" "$work/out.txt" ||
+  { echo "FAIL: masked-region mismatch message"; cat "$work/out.txt"; failures=$((failures + 1)); }
+expect_rc 0 "an expert with the same masked region" "$xacktr" train --env maze:my-way-home-very-sparse \
+  --expert "$work/masked.xexp" --envs 2 --frames 160 --out "$work/run-m2" --no-dds --set 'preprocess.mask=[0,0,16,8]' \
+  --expert-advantage simple
 expect_rc 0 "train --set" "$xacktr" train --env maze:my-way-home-very-sparse --expert "$work/e.xexp" --envs 2 \
   --frames 160 --out "$work/run-set" --no-dds --set kfac.kl_clip=0.01 --set eval_episodes=3
 if grep -q '"kl_clip": 0.01,' "$work/run-set/config.json" && grep -q '"eval_episodes": 3' "$work/run-set/config.json"; then
