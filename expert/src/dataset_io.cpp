@@ -1,6 +1,7 @@
 #include "xacktr/expert/dataset_io.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 
@@ -254,7 +255,9 @@ ExpertDataset decode_dataset(std::span<const std::uint8_t> bytes, const std::str
       snap.assign(blob.begin(), blob.end());
     }
     const IndexEntry& e = index[i];
-    if (e.length != r.position() - at || e.steps != n || e.seed != t.seed || e.total_reward != t.total_reward()) {
+    // The total bit for bit: -0.0 equals 0.0 but would not encode back to the file's bytes.
+    if (e.length != r.position() - at || e.steps != n || e.seed != t.seed ||
+        std::bit_cast<std::uint64_t>(e.total_reward) != std::bit_cast<std::uint64_t>(t.total_reward())) {
       r.fail("index entry " + std::to_string(i) + " does not match its trajectory");
     }
   }

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -121,6 +122,24 @@ TEST(ExpertDatasetIo, AMaskRectangleWithoutTheMaskFlagIsRejected) {
   std::memcpy(bytes.data() + 32, &sum, sizeof sum);
   expect_bad_input([&] { (void)decode_dataset(bytes, "masked.xexp"); },
                    {"masked.xexp", "a mask rectangle while the mask flag is off"});
+}
+
+// An index entry's total reward must be its trajectory's bit for bit: -0.0 for a trajectory that
+// scored 0 compared equal, was accepted, and did not encode back to the file (fuzz_expert_dataset).
+TEST(ExpertDatasetIo, ANegativeZeroTotalRewardInTheIndexIsRejected) {
+  ExpertDataset d = small_dataset();
+  std::fill(d.trajectories[0].rewards.begin(), d.trajectories[0].rewards.end(), 0.0F);
+  std::vector<std::uint8_t> bytes = encode_dataset(d);
+  // The index entry: ... seed (u64), total reward (f64), found by the seed followed by +0.0.
+  std::uint8_t pattern[16] = {};
+  std::memcpy(pattern, &d.trajectories[0].seed, 8);
+  const auto it = std::search(bytes.begin() + kFormatHeaderSize, bytes.end(), pattern, pattern + 16);
+  ASSERT_NE(it, bytes.end());
+  *(it + 15) = 0x80;  // the sign bit of the total: -0.0
+  const std::uint64_t sum = hash64(std::span(bytes).subspan(kFormatHeaderSize));
+  std::memcpy(bytes.data() + 32, &sum, sizeof sum);
+  expect_bad_input([&] { (void)decode_dataset(bytes, "zero.xexp"); },
+                   {"zero.xexp", "index entry 0 does not match its trajectory"});
 }
 
 TEST(ExpertDatasetIo, MissingFileIsAnIoError) {
