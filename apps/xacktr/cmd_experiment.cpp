@@ -61,7 +61,7 @@ void wait_for(pid_t pid, const std::string& what, const std::filesystem::path& l
 
 std::filesystem::path ensure_dataset(const runtime::ExperimentSpec& spec, const std::filesystem::path& dir) {
   if (spec.dataset_env.empty()) return {};
-  const auto path = dir / "dataset.xexp";
+  auto path = dir / "dataset.xexp";
   if (std::filesystem::exists(path)) return path;
   std::printf("dataset: %s, %d episodes (xacktr expert solve)\n", spec.dataset_env.c_str(), spec.dataset_episodes);
   std::fflush(stdout);
@@ -101,6 +101,7 @@ int run_jobs(const runtime::ExperimentSpec& spec, std::deque<Job> queue, const s
     if (stop_requested() && !stopping) {
       stopping = true;
       std::vector<pid_t> pids;
+      pids.reserve(running.size());
       for (const auto& [pid, job] : running) pids.push_back(pid);
       forward_stop(pids);
     }
