@@ -12,13 +12,9 @@ double Trajectory::total_reward() const noexcept {
 }
 
 bool same_preprocess(const emu::PreprocessConfig& a, const emu::PreprocessConfig& b) noexcept {
-  const auto rect_eq = [](const emu::Rect& x, const emu::Rect& y) {
-    return x.x == y.x && x.y == y.y && x.width == y.width && x.height == y.height;
-  };
-  const bool masks_equal = a.mask.has_value() == b.mask.has_value() && (!a.mask || rect_eq(*a.mask, *b.mask));
   return a.frame_skip == b.frame_skip && a.max_pool == b.max_pool && a.sticky_action_prob == b.sticky_action_prob &&
          a.noop_max == b.noop_max && a.episodic_life == b.episodic_life && a.max_episode_steps == b.max_episode_steps &&
-         a.grayscale == b.grayscale && a.mask_hud == b.mask_hud && masks_equal && a.width == b.width &&
+         a.grayscale == b.grayscale && a.mask_hud == b.mask_hud && a.mask == b.mask && a.width == b.width &&
          a.height == b.height && a.frame_stack == b.frame_stack;
 }
 

@@ -74,11 +74,6 @@ void TrainerParts::save_checkpoint() const {
 
 namespace {
 
-bool same_rect(const std::optional<emu::Rect>& a, const std::optional<emu::Rect>& b) {
-  return a.has_value() == b.has_value() &&
-         (!a || (a->x == b->x && a->y == b->y && a->width == b->width && a->height == b->height));
-}
-
 std::string rect_text(const std::optional<emu::Rect>& r) {
   if (!r) return "none";
   return "[" + std::to_string(r->x) + ", " + std::to_string(r->y) + ", " + std::to_string(r->width) + ", " +
@@ -102,7 +97,7 @@ std::string observation_mismatch(const emu::PreprocessConfig& dataset, const emu
     return differs("frame_skip", number(dataset.frame_skip), number(run.frame_skip));
   if (dataset.max_pool != run.max_pool) return differs("max_pool", flag(dataset.max_pool), flag(run.max_pool));
   if (dataset.grayscale != run.grayscale) return differs("grayscale", flag(dataset.grayscale), flag(run.grayscale));
-  if (!same_rect(masked(dataset), masked(run))) {
+  if (masked(dataset) != masked(run)) {
     return differs("the masked region", rect_text(masked(dataset)), rect_text(masked(run)));
   }
   if (dataset.width != run.width || dataset.height != run.height) {

@@ -53,6 +53,7 @@ struct Rect {
   int y = 0;
   int width = 0;
   int height = 0;
+  friend bool operator==(const Rect&, const Rect&) = default;
 };
 
 // Where a room (the info value "room") sits on the game's map: row 0 at the top, column 0 at the
