@@ -68,10 +68,9 @@ std::filesystem::path ensure_dataset(const runtime::ExperimentSpec& spec, const 
   const auto log = dir / "dataset.log";
   std::vector<std::string> args = {
       "expert", "solve", spec.dataset_env, "--episodes", std::to_string(spec.dataset_episodes), "--out", path.string()};
-  if (!spec.dataset_mask.empty()) {
-    std::string m;
-    for (const int v : spec.dataset_mask) m += (m.empty() ? "" : ",") + std::to_string(v);
-    args.insert(args.end(), {"--mask", m});
+  if (const auto& m = spec.dataset_mask) {
+    args.insert(args.end(), {"--mask", std::to_string(m->x) + "," + std::to_string(m->y) + "," +
+                                           std::to_string(m->width) + "," + std::to_string(m->height)});
   }
   wait_for(spawn_self(args, log), "xacktr expert solve", log);
   return path;

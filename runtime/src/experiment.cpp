@@ -1,9 +1,9 @@
 #include "xacktr/runtime/experiment.h"
 
-#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "train_config_keys.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/file_io.h"
 #include "xacktr/emu/registry.h"
@@ -91,15 +91,16 @@ void parse_spec(const json& root, ExperimentSpec& spec) {
                for_keys(value, "dataset", {"env", "episodes", "mask"}, [&](const std::string& k, const json& v) {
                  if (k == "env") spec.dataset_env = v.get<std::string>();
                  if (k == "episodes") spec.dataset_episodes = v.get<int>();
-                 if (k == "mask") spec.dataset_mask = v.get<std::vector<int>>();
+                 if (k == "mask") {
+                   try {
+                     spec.dataset_mask = detail::mask_from_json(v);
+                   } catch (const Error& e) {
+                     throw_invalid_argument(std::string("dataset: mask: ") + e.what());
+                   }
+                 }
                });
                if (spec.dataset_env.empty() || spec.dataset_episodes < 1) {
                  throw_invalid_argument("dataset needs an env and episodes >= 1");
-               }
-               if (!spec.dataset_mask.empty() &&
-                   (spec.dataset_mask.size() != 4 || std::any_of(spec.dataset_mask.begin(), spec.dataset_mask.end(),
-                                                                 [](int v) { return v < 0 || v > 4096; }))) {
-                 throw_invalid_argument("dataset mask must be [x, y, width, height], each 0..4096");
                }
              }
              if (key == "eval") {

@@ -432,24 +432,10 @@ void add_kfac_keys(std::vector<ConfigKey>& k) {
 }
 
 // preprocess.mask: null (the env's HUD) or [x, y, width, height] in raw-frame pixels, each
-// 0..4096 (MaskRegion clips it to the frame).
+// 0..4096 (MaskRegion clips it to the frame); mask_from_json reads it.
 ConfigKey mask_key() {
   ConfigKey k{.path = "preprocess.mask", .range = "null or [x, y, width, height], each 0..4096"};
-  k.read = [](TrainConfig& c, const json& v) {
-    if (v.is_null()) {
-      c.preprocess.mask.reset();
-      return;
-    }
-    if (!v.is_array() || v.size() != 4) {
-      throw_invalid_argument("must be null or [x, y, width, height], got " + v.dump());
-    }
-    std::array<int, 4> r{};
-    for (std::size_t i = 0; i < r.size(); ++i) {
-      r[i] = get_integer<int>(v[i]);
-      if (r[i] < 0 || r[i] > 4096) throw_invalid_argument("values must be 0..4096, got " + v.dump());
-    }
-    c.preprocess.mask = emu::Rect{.x = r[0], .y = r[1], .width = r[2], .height = r[3]};
-  };
+  k.read = [](TrainConfig& c, const json& v) { c.preprocess.mask = mask_from_json(v); };
   k.write = [](const TrainConfig& c) {
     if (!c.preprocess.mask) return json(nullptr);
     const emu::Rect& m = *c.preprocess.mask;
@@ -497,6 +483,17 @@ void add_preprocess_keys(std::vector<ConfigKey>& k) {
 }
 
 }  // namespace
+
+std::optional<emu::Rect> mask_from_json(const json& v) {
+  if (v.is_null()) return std::nullopt;
+  if (!v.is_array() || v.size() != 4) throw_invalid_argument("must be null or [x, y, width, height], got " + v.dump());
+  std::array<int, 4> r{};
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    r[i] = get_integer<int>(v[i]);
+    if (r[i] < 0 || r[i] > 4096) throw_invalid_argument("values must be 0..4096, got " + v.dump());
+  }
+  return emu::Rect{.x = r[0], .y = r[1], .width = r[2], .height = r[3]};
+}
 
 const std::vector<ConfigKey>& config_keys() {
   static const std::vector<ConfigKey> keys = [] {

@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,10 @@ struct ConfigKey {
     return std::move(*this);
   }
 };
+
+// A mask region as preprocess.mask and an experiment spec's dataset "mask" take it: null (none: the
+// env's HUD) or [x, y, width, height], each 0..4096; Error(kInvalidArgument) without the key's name.
+[[nodiscard]] std::optional<emu::Rect> mask_from_json(const nlohmann::json& v);
 
 // Every key, in the order of docs/training.md's table.
 [[nodiscard]] const std::vector<ConfigKey>& config_keys();

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "xacktr/emu/env.h"
 #include "xacktr/runtime/train_config.h"
 
 namespace xacktr::runtime {
@@ -40,9 +41,9 @@ struct ExperimentSpec {
   std::string name;
   std::vector<std::uint64_t> seeds;
   std::vector<ExperimentSetting> settings;
-  std::string dataset_env;        // empty: no dataset
-  int dataset_episodes = 0;       // with dataset_env
-  std::vector<int> dataset_mask;  // "mask": [x, y, width, height] for expert solve --mask; empty: the HUD
+  std::string dataset_env;                // empty: no dataset
+  int dataset_episodes = 0;               // with dataset_env
+  std::optional<emu::Rect> dataset_mask;  // "mask": [x, y, width, height] for expert solve --mask; none: the HUD
   std::optional<double> threshold;
   int eval_episodes = 20;
   std::uint64_t eval_seed = 9001;
