@@ -229,11 +229,11 @@ void TrainingRun::log_update() {
 }
 
 // Blocked time of the inference thread so far: waiting for parameters or a buffer, and (with
-// stepping threads) for the envs' steps, less the share it stepped itself.
-double TrainingRun::stepping_blocked() const {
+// stepping threads) for the envs' steps, less the share it stepped itself; `busy` is the source's
+// busy_seconds() now.
+double TrainingRun::stepping_blocked(const std::vector<double>& busy) const {
   if (m_.source->threads() == 0) return waiting_;
   const double stepping = m_.source->stepping_seconds() - stepping_at_start_;
-  const std::vector<double> busy = m_.source->busy_seconds();
   const double own = driver_share(busy) ? busy[0] - actor_busy_at_start_[0] : 0.0;
   return waiting_ + std::max(0.0, stepping - own);
 }
@@ -250,13 +250,13 @@ void TrainingRun::report_health() {
   h.update = m_.book.update;
   h.interval_seconds = interval;
   h.rings = learner_.ring_health();
-  const double blocked = stepping_blocked();
+  const std::vector<double> actor_busy = m_.source->busy_seconds();
+  const double blocked = stepping_blocked(actor_busy);
   h.threads.push_back({"inference", busy_share(interval - (blocked - meter_.inference_blocked), interval)});
   const std::int64_t learner_busy_ns = learner_.busy_ns();
   h.threads.push_back(
       {"learner", busy_share(static_cast<double>(learner_busy_ns - meter_.learner_busy_ns) * 1e-9, interval)});
   // Actors last: a consumer that cuts a long list (the DDS sample keeps 64) loses actors only.
-  const std::vector<double> actor_busy = m_.source->busy_seconds();
   const std::size_t first_actor = driver_share(actor_busy) ? 1 : 0;  // the inference thread's share is its own
   for (int t = 0; t < m_.source->threads(); ++t) {
     const auto u = static_cast<std::size_t>(t) + first_actor;

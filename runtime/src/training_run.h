@@ -68,7 +68,7 @@ class TrainingRun {
   void checkpoint();
   [[noreturn]] void stop_on_failure(const std::exception_ptr& learner_failure);
   void fill_breakdown(TimeBreakdown& breakdown) const;
-  [[nodiscard]] double stepping_blocked() const;
+  [[nodiscard]] double stepping_blocked(const std::vector<double>& busy) const;
   [[nodiscard]] bool driver_share(const std::vector<double>& busy) const;
 
   TrainerParts& m_;
