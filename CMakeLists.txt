@@ -19,6 +19,21 @@ option(XACKTR_BUILD_FUZZ "Build the fuzz/ libFuzzer harnesses (needs clang and X
 option(XACKTR_BUILD_PYTHON "Build the Python package (python/, needs pybind11-dev) when not a sanitizer build" ON)
 set(XACKTR_SANITIZER "" CACHE STRING
     "Sanitizer build: '', 'address' (ASan+UBSan), 'thread' (TSan) or 'fuzzer' (libFuzzer coverage + ASan+UBSan, clang)")
+# Portable x86-64 builds carry nn and kfac (the network and the optimizer: nearly all of the
+# arithmetic) also built for x86-64-v3 (AVX2, FMA) and x86-64-v4 (AVX-512), as shared libraries
+# in glibc-hwcaps/ subdirectories; the dynamic loader picks the best the CPU runs (docs/CONTRIBUTING.md,
+# "ISA variants"). Off for native builds (already tuned) and sanitizer builds (static, one ISA).
+set(xacktr_isa_variants_default OFF)
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$"
+   AND NOT XACKTR_NATIVE AND XACKTR_SANITIZER STREQUAL "")
+  set(xacktr_isa_variants_default ON)
+endif()
+option(XACKTR_ISA_VARIANTS "Build nn and kfac also for x86-64-v3 and -v4, chosen by the loader at start"
+       ${xacktr_isa_variants_default})
+set(XACKTR_ISA_LEVELS x86-64-v3 x86-64-v4)
+if(XACKTR_ISA_VARIANTS AND (XACKTR_NATIVE OR NOT XACKTR_SANITIZER STREQUAL ""))
+  message(FATAL_ERROR "XACKTR_ISA_VARIANTS is for portable builds: not with XACKTR_NATIVE or a sanitizer")
+endif()
 
 include(cmake/XacktrHelpers.cmake)
 xacktr_configure_toolchain_flags()
@@ -35,6 +50,11 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 # (otherwise the linker keeps one instantiation, and a thread of kfac, built without OpenMP, ran
 # OpenMP-parallel GEMMs on its own team).
 add_compile_definitions(EIGEN_DONT_PARALLELIZE)
+# One Eigen memory ABI for every translation unit, whatever its -march: matrices allocated by an
+# AVX-512 variant of nn (64-byte aligned, by Eigen's own aligned malloc) are freed by baseline code
+# (which would otherwise align to 16 bytes and call free() directly), and fixed-size members lay out
+# alike. 64 is AVX-512's alignment; narrower ISAs only over-align.
+add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=64 EIGEN_MAX_STATIC_ALIGN_BYTES=64)
 # Optional, for the K-FAC refreshes' eigendecompositions (docs/kfac.md, "Eigendecompositions"):
 # the generic liblapack.so.3, the one the Debian alternatives select (as OpenCV's, so one LAPACK and
 # one OpenBLAS per process whichever alternative is active). kfac picks at run time: LAPACK's ssyevd

@@ -37,18 +37,78 @@ function(xacktr_configure_toolchain_flags)
   endif()
 endfunction()
 
-# xacktr_add_module(NAME <name> [DEPS <targets>...] [PRIVATE_DEPS <targets>...])
+# xacktr_add_module(NAME <name> [ISA_VARIANTS | SHARED_FOR_VARIANTS] [DEPS <targets>...]
+#                   [PRIVATE_DEPS <targets>...])
 # Builds library xacktr_<name> from <dir>/src/*.cpp with public headers in <dir>/include, and the
-# alias xacktr::<name>. Sources are globbed so that adding a file needs no CMake edit.
+# alias xacktr::<name>. Sources are globbed so that adding a file needs no CMake edit. Static,
+# except in a build with XACKTR_ISA_VARIANTS (docs/CONTRIBUTING.md, "ISA variants"): there a
+# module marked ISA_VARIANTS is a shared library that xacktr_add_isa_variants() then also builds
+# for each x86-64 level, and one marked SHARED_FOR_VARIANTS (a module those link) is shared too,
+# so that the process holds one copy of it.
 function(xacktr_add_module)
-  cmake_parse_arguments(ARG "" "NAME" "DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "ISA_VARIANTS;SHARED_FOR_VARIANTS" "NAME" "DEPS;PRIVATE_DEPS" ${ARGN})
   file(GLOB module_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
        ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c)
-  add_library(xacktr_${ARG_NAME} STATIC ${module_sources})
+  set(kind STATIC)
+  if(XACKTR_ISA_VARIANTS AND (ARG_ISA_VARIANTS OR ARG_SHARED_FOR_VARIANTS))
+    set(kind SHARED)
+  endif()
+  add_library(xacktr_${ARG_NAME} ${kind} ${module_sources})
   add_library(xacktr::${ARG_NAME} ALIAS xacktr_${ARG_NAME})
   target_include_directories(xacktr_${ARG_NAME} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(xacktr_${ARG_NAME} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   target_compile_features(xacktr_${ARG_NAME} PUBLIC cxx_std_20)
+  if(kind STREQUAL "SHARED")
+    xacktr_bind_locally(xacktr_${ARG_NAME})
+  endif()
+  if(kind STREQUAL "SHARED" AND ARG_ISA_VARIANTS)
+    target_compile_definitions(xacktr_${ARG_NAME} PRIVATE XACKTR_ISA_VARIANTS=1)  # its build_info reports the level
+  endif()
+endfunction()
+
+# A shared library's calls to functions it defines itself stay inside it: the executable's own
+# instantiations of the same Eigen templates (built for the baseline ISA) must not interpose on a
+# variant's AVX-512 ones. Data (type_info, vtables, statics) stays process-wide.
+function(xacktr_bind_locally target)
+  target_compile_options(${target} PRIVATE -fno-semantic-interposition)
+  target_link_options(${target} PRIVATE -Wl,-Bsymbolic-functions)
+endfunction()
+
+# xacktr_add_isa_variants(<name>)
+# In a build with XACKTR_ISA_VARIANTS: builds xacktr_<name> again for each level of
+# XACKTR_ISA_LEVELS, from the same sources with the same flags, definitions and links plus
+# -march=<level>, as <dir's build dir>/glibc-hwcaps/<level>/libxacktr_<name>.so. The dynamic
+# loader loads the highest level the CPU supports from there instead of the baseline library next
+# to it (glibc's hwcaps subdirectories): one build, kernels chosen per process at start.
+# Call it after the module's last target_link_libraries / target_compile_definitions.
+function(xacktr_add_isa_variants name)
+  if(NOT XACKTR_ISA_VARIANTS)
+    return()
+  endif()
+  set(base xacktr_${name})
+  get_target_property(sources ${base} SOURCES)
+  get_target_property(links ${base} LINK_LIBRARIES)
+  get_target_property(includes ${base} INCLUDE_DIRECTORIES)
+  get_target_property(definitions ${base} COMPILE_DEFINITIONS)
+  foreach(level IN LISTS XACKTR_ISA_LEVELS)
+    string(REPLACE "-" "_" suffix ${level})
+    set(variant ${base}_${suffix})
+    add_library(${variant} SHARED ${sources})
+    target_include_directories(${variant} PRIVATE ${includes})
+    target_link_libraries(${variant} PRIVATE ${links})
+    if(definitions)
+      target_compile_definitions(${variant} PRIVATE ${definitions})
+    endif()
+    target_compile_options(${variant} PRIVATE -march=${level})
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      target_compile_options(${variant} PRIVATE -Wno-maybe-uninitialized)  # see XACKTR_NATIVE above
+    endif()
+    xacktr_bind_locally(${variant})
+    set_target_properties(${variant} PROPERTIES OUTPUT_NAME ${base} LIBRARY_OUTPUT_DIRECTORY
+                                                 ${CMAKE_CURRENT_BINARY_DIR}/glibc-hwcaps/${level})
+    # Whatever links the baseline library gets the variants built too.
+    add_dependencies(${base} ${variant})
+  endforeach()
 endfunction()
 
 # xacktr_add_test_dir(<module> DEPS <targets>...)

@@ -1,5 +1,6 @@
-xacktr_add_module(NAME kfac DEPS xacktr::core Eigen3::Eigen Threads::Threads)
+xacktr_add_module(NAME kfac ISA_VARIANTS DEPS xacktr::core Eigen3::Eigen Threads::Threads)
 if(LAPACK_FOUND)
   target_link_libraries(xacktr_kfac PRIVATE ${LAPACK_LIBRARIES} ${CMAKE_DL_LIBS})
   target_compile_definitions(xacktr_kfac PRIVATE XACKTR_KFAC_SYEVD)
 endif()
+xacktr_add_isa_variants(kfac)

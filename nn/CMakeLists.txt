@@ -1,5 +1,5 @@
 # nn: the policy/value network (im2col + Eigen GEMM), its initialisation, losses and checkpoints.
-xacktr_add_module(NAME nn DEPS xacktr::core Eigen3::Eigen)
+xacktr_add_module(NAME nn ISA_VARIANTS DEPS xacktr::core Eigen3::Eigen)
 
 # Eigen's GEMM (and the lowering loops in nn/src) parallelise with OpenMP. ThreadSanitizer cannot
 # see libgomp's synchronisation, so any sanitizer build goes without it.
@@ -12,3 +12,4 @@ if(XACKTR_OPENMP AND XACKTR_SANITIZER STREQUAL "")
 else()
   message(STATUS "xacktr nn: OpenMP off")
 endif()
+xacktr_add_isa_variants(nn)

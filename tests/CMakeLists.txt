@@ -2,6 +2,10 @@ add_library(xacktr_test_support STATIC support/testdata.cpp)
 target_include_directories(xacktr_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(xacktr_test_support PUBLIC GTest::gtest xacktr::core)
 target_compile_definitions(xacktr_test_support PRIVATE XACKTR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(XACKTR_ISA_VARIANTS)
+  list(JOIN XACKTR_ISA_LEVELS " " levels)
+  target_compile_definitions(xacktr_test_support PUBLIC XACKTR_ISA_VARIANT_LEVELS="${levels}")
+endif()
 
 # One executable per module folder; a module's tests link that module (and what it pulls in).
 xacktr_add_test_dir(core DEPS xacktr::core)
@@ -11,6 +15,23 @@ foreach(module nn kfac expert rings metrics runtime)
     xacktr_add_test_dir(${module} DEPS xacktr::${module})
   endif()
 endforeach()
+
+# Portable builds: the nn and kfac suites again with the loader held to each lower variant
+# (GLIBC_TUNABLES hides CPU features from it), so every shipped variant passes them on a CPU that
+# runs the highest. XACKTR_ISA_CAP tells the build_info tests which variant to expect.
+if(XACKTR_ISA_VARIANTS)
+  set(isa_masks "x86-64-v3=-AVX512F" "baseline=-AVX2")
+  foreach(module nn kfac)
+    foreach(entry IN LISTS isa_masks)
+      string(REPLACE "=" ";" pair ${entry})
+      list(GET pair 0 cap)
+      list(GET pair 1 mask)
+      add_test(NAME ${module}.isa_variant.${cap} COMMAND xacktr_${module}_tests)
+      set_tests_properties(${module}.isa_variant.${cap} PROPERTIES TIMEOUT 600 ENVIRONMENT
+                           "GLIBC_TUNABLES=glibc.cpu.hwcaps=${mask};XACKTR_ISA_CAP=${cap}")
+    endforeach()
+  endforeach()
+endif()
 
 # Data-parallel training over Open MPI (tests/mpi): one GoogleTest executable that mpiexec runs
 # on 2 ranks (root needs Open MPI's OMPI_ALLOW_RUN_AS_ROOT pair, 2 ranks on 2 cores

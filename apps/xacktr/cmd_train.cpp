@@ -154,13 +154,14 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
   std::printf(
       "threads: nn %d, actors %d%s\n", used.nn_threads, used.actor_threads,
       automatic ? (" (\"auto\" on " + std::to_string(std::thread::hardware_concurrency()) + " cores)").c_str() : "");
-  std::printf("nn kernels: %s\n", nn::simd_instruction_sets().c_str());
+  std::printf("%s\n", kernels_description().c_str());
   std::printf("K-FAC eigendecompositions: %s\n", kfac::eigendecomposition_backend().c_str());
   std::fflush(stdout);
-  if (nn::native_build_would_be_faster()) {
+  if (nn::faster_kernels_unused()) {
     log_info(
-        "this is a portable build and this CPU has AVX2 + FMA: the release-native preset "
-        "(cmake --preset release-native) trains about 2x faster here (docs/BENCHMARKS.md)");
+        "the nn kernels in use lack AVX2 + FMA and this CPU has both: training is about 2x slower than "
+        "it could be. A portable build loads them from the glibc-hwcaps/ folders beside libxacktr_nn.so "
+        "(docs/CONTRIBUTING.md, \"ISA variants\"): are they missing?");
   }
   // Metrics leave the process over DDS (docs/metrics.md); publishing never blocks training.
   std::unique_ptr<metrics::Exporter> exporter;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string>
 
 namespace xacktr::cli {
 
@@ -17,5 +18,10 @@ void add_plot_command(CLI::App& app);
 void add_expert_command(CLI::App& app);
 void add_metrics_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
+
+// One line saying which kernels this process runs, for `--version` and the start of `train`:
+// "kernels: nn x86-64-v4 (AVX512, FMA, ...), kfac x86-64-v4, on a x86-64-v4 CPU" in portable
+// builds, "kernels: nn AVX512, FMA, ... (one ISA: a native or sanitizer build)" otherwise.
+[[nodiscard]] std::string kernels_description();
 
 }  // namespace xacktr::cli

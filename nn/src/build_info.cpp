@@ -2,11 +2,21 @@
 
 #include <Eigen/Core>
 
+#include "xacktr/core/isa_level.h"
+
 namespace xacktr::nn {
 
 std::string simd_instruction_sets() { return Eigen::SimdInstructionSetsInUse(); }
 
-bool native_build_would_be_faster() {
+std::string isa_level() {
+#if defined(XACKTR_ISA_VARIANTS)
+  return loaded_isa_level(reinterpret_cast<const void*>(&simd_instruction_sets));
+#else
+  return "";
+#endif
+}
+
+bool faster_kernels_unused() {
 #if defined(__AVX2__) && defined(__FMA__)
   return false;
 #elif defined(__x86_64__) && defined(__GNUC__)

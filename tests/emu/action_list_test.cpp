@@ -42,7 +42,7 @@ TEST(ActionList, AnythingElseIsRejectedWithFileAndLine) {
 
 TEST(ActionList, ErrorsNeverEchoRawBytes) {
   const std::string message = error_of(std::string("UP\n\x01\xff\x7f", 6));
-  EXPECT_NE(message.find("'???'"), std::string::npos) << message;
+  EXPECT_NE(message.find("'\?\?\?'"), std::string::npos) << message;
 }
 
 TEST(ActionList, FormatIsTheInverseOfParse) {

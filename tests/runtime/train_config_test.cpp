@@ -198,7 +198,9 @@ TEST(TrainConfig, EveryKeyIsDescribedAndFlagsAreUnique) {
   std::set<std::string> flags;
   for (const TrainConfigKeyInfo& k : train_config_schema()) {
     EXPECT_FALSE(k.doc.empty()) << k.path;
-    if (!k.flag.empty()) EXPECT_TRUE(flags.insert(k.flag).second) << k.flag;
+    if (!k.flag.empty()) {
+      EXPECT_TRUE(flags.insert(k.flag).second) << k.flag;
+    }
   }
   EXPECT_TRUE(flags.contains("envs"));
   const auto schema = train_config_schema();

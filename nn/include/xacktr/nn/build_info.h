@@ -1,18 +1,24 @@
-// What the nn module was compiled for: the SIMD instruction sets Eigen uses in its kernels, and
-// whether the running CPU could use wider ones (a portable build on an AVX2 machine). Pure
-// functions, safe from any thread.
+// What the nn kernels in this process were compiled for: the SIMD instruction sets Eigen uses, the
+// x86-64 level of the library the loader chose (portable builds, docs/CONTRIBUTING.md "ISA
+// variants"), and whether the CPU could run wider kernels than those. Pure functions, any thread.
 #pragma once
 
 #include <string>
 
 namespace xacktr::nn {
 
-// Eigen::SimdInstructionSetsInUse() as compiled into the nn library, e.g. "SSE, SSE2" for the
-// portable preset or "AVX512, FMA, AVX2, ..." for release-native.
+// Eigen::SimdInstructionSetsInUse() as compiled into the loaded nn library, e.g. "SSE, SSE2" for
+// the baseline library or "AVX512, FMA, AVX2, ..." for x86-64-v4 and release-native.
 [[nodiscard]] std::string simd_instruction_sets();
 
-// True when the nn library was compiled without AVX2+FMA but the CPU it runs on has both: the
-// release-native preset would be several times faster here (docs/BENCHMARKS.md, end to end).
-[[nodiscard]] bool native_build_would_be_faster();
+// The x86-64 level of the loaded nn library ("x86-64-v4", "x86-64-v3" or "baseline"; see
+// loaded_isa_level in xacktr/core/isa_level.h), or "" in a build without ISA variants (native or
+// sanitizer builds: one ISA, the one it was compiled for).
+[[nodiscard]] std::string isa_level();
+
+// True when the loaded nn kernels lack AVX2 + FMA but the CPU has both: a portable build whose
+// glibc-hwcaps variants are missing (or one configured without XACKTR_ISA_VARIANTS), about 2x
+// slower end to end than it could be (docs/BENCHMARKS.md).
+[[nodiscard]] bool faster_kernels_unused();
 
 }  // namespace xacktr::nn

@@ -1,0 +1,37 @@
+#include "xacktr/nn/build_info.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "isa_variants.h"
+
+namespace xacktr::nn {
+namespace {
+
+#if defined(XACKTR_ISA_VARIANT_LEVELS)
+// A portable build: the loader took the highest nn variant this CPU runs (or the one the ctest
+// run's mask allows), and its kernels are that level's.
+TEST(BuildInfo, LoadedNnLibraryIsTheHighestVariantTheCpuRuns) {
+  const std::string level = isa_level();
+  EXPECT_EQ(level, test::expected_isa_level(XACKTR_ISA_VARIANT_LEVELS));
+  const std::string simd = simd_instruction_sets();
+  if (level == "x86-64-v4") {
+    EXPECT_NE(simd.find("AVX512"), std::string::npos) << simd;
+  } else if (level == "x86-64-v3") {  // Eigen names AVX2 kernels "AVX"
+    EXPECT_NE(simd.find("AVX"), std::string::npos) << simd;
+    EXPECT_EQ(simd.find("AVX512"), std::string::npos) << simd;
+  } else {
+    EXPECT_EQ(simd.find("AVX"), std::string::npos) << simd;
+  }
+  EXPECT_EQ(faster_kernels_unused(), level == "baseline" && test::isa_rank(cpu_isa_level()) >= 3);
+}
+#else
+TEST(BuildInfo, OneIsaBuildReportsNoLevel) {
+  EXPECT_EQ(isa_level(), "");
+  EXPECT_FALSE(simd_instruction_sets().empty());
+}
+#endif
+
+}  // namespace
+}  // namespace xacktr::nn
