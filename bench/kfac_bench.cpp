@@ -32,6 +32,7 @@
 
 #include "bench_timing.h"
 #include "xacktr/core/rng.h"
+#include "xacktr/kfac/build_info.h"
 #include "xacktr/kfac/kfac_optimizer.h"
 #include "xacktr/nn/architecture.h"
 #include "xacktr/nn/losses.h"
@@ -216,10 +217,11 @@ int run_learner(int updates, int warmup, int block, int threads, const KfacConfi
       (kfac.refresh_interval_updates - (kfac_warmup - kfac.cold_iterations) % kfac.refresh_interval_updates) %
       kfac.refresh_interval_updates;
   std::printf(
-      "learner update: paper net, batch %d, %d nn threads, Eigen %d.%d.%d, SIMD %s\n"
+      "learner update: paper net, batch %d, %d nn threads, Eigen %d.%d.%d, kfac kernels %s (%s)\n"
       "timing: %d K-FAC / %d SGD warm-up updates, then %d rounds of one %d-update block per side, alternating\n",
-      batch, threads, EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION, Eigen::SimdInstructionSetsInUse(),
-      kfac_warmup, warmup, rounds, block);
+      batch, threads, EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION,
+      xacktr::kfac::isa_level().empty() ? "one ISA" : xacktr::kfac::isa_level().c_str(),
+      xacktr::kfac::simd_instruction_sets().c_str(), kfac_warmup, warmup, rounds, block);
   std::printf(
       "kfac: stats_sample_fraction %.4g (%d samples), stats_conv_location_stride %d, stats_interval_updates %d, "
       "refresh every %d (lag %d, %s, nice %d), eigen_max_dim %d, low_rank_a_rank %d (power iterations %d)\n",
@@ -288,7 +290,7 @@ int run_learner(int updates, int warmup, int block, int threads, const KfacConfi
     std::printf(" %.3fx", round_ratios.back());
   }
   std::printf(" (median %.3fx)\n", median(round_ratios));
-  std::printf("K-FAC / SGD full update: %.3fx wall, %.3fx CPU (goal <= 1.25x)\n", kf_wall / sgd_wall, kf_cpu / sgd_cpu);
+  std::printf("K-FAC / SGD full update: %.3fx wall, %.3fx CPU (goal <= 1.15x)\n", kf_wall / sgd_wall, kf_cpu / sgd_cpu);
   std::printf("PyTorch K-FAC anchor %.1f s / K-FAC update: %.2fx faster (wall; goal >= 2x)\n", kTorchKfacSeconds,
               kTorchKfacSeconds / kf_wall);
   return 0;

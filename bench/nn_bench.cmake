@@ -1,1 +1,15 @@
-xacktr_add_bench(nn_bench nn_bench.cpp DEPS xacktr::nn)
+# The roof GEMM is a library built like nn (shared, with nn's ISA variants when those are on), so
+# that nn_bench compares the network with a GEMM in the kernels the network runs.
+if(XACKTR_ISA_VARIANTS)
+  add_library(xacktr_bench_gemm_roof SHARED gemm_roof.cpp)
+  xacktr_bind_locally(xacktr_bench_gemm_roof)
+else()
+  add_library(xacktr_bench_gemm_roof STATIC gemm_roof.cpp)
+endif()
+target_link_libraries(xacktr_bench_gemm_roof PRIVATE Eigen3::Eigen)
+if(XACKTR_OPENMP AND XACKTR_SANITIZER STREQUAL "")  # as nn (nn/CMakeLists.txt)
+  find_package(OpenMP REQUIRED COMPONENTS CXX)
+  target_link_libraries(xacktr_bench_gemm_roof PRIVATE OpenMP::OpenMP_CXX)
+endif()
+xacktr_add_isa_variants(xacktr_bench_gemm_roof)
+xacktr_add_bench(nn_bench nn_bench.cpp DEPS xacktr::nn xacktr_bench_gemm_roof)

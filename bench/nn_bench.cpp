@@ -7,7 +7,6 @@
 //
 //   build/release/bench/nn_bench [--threads N] [--actions A] [--seconds S]
 // Plain timed main (medians of interleaved rounds); linked through xacktr_add_bench.
-#include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -21,7 +20,9 @@
 #endif
 
 #include "bench_timing.h"
+#include "gemm_roof.h"
 #include "xacktr/core/rng.h"
+#include "xacktr/nn/build_info.h"
 #include "xacktr/nn/losses.h"
 #include "xacktr/nn/network.h"
 
@@ -94,22 +95,10 @@ int main(int argc, char** argv) {
   const char* parallel = "no OpenMP: 1 thread";
 #endif
 
-  // The roof: a large square float GEMM, its columns split over the threads (each running Eigen's
-  // single-threaded kernel), the way nn splits its own GEMMs.
+  // The roof: a large square float GEMM in the kernels the network runs (gemm_roof.h).
   const int g = 1536;
-  const Eigen::MatrixXf a = Eigen::MatrixXf::Random(g, g), b = Eigen::MatrixXf::Random(g, g);
-  Eigen::MatrixXf c(g, g);
-  const int threads = opt.threads;
-  const auto roof_gemm = [&] {
-#if defined(_OPENMP)
-#pragma omp parallel for num_threads(threads) schedule(static)
-#endif
-    for (int t = 0; t < threads; ++t) {
-      const int c0 = g * t / threads;
-      const int c1 = g * (t + 1) / threads;
-      c.middleCols(c0, c1 - c0).noalias() = a * b.middleCols(c0, c1 - c0);
-    }
-  };
+  bench::GemmRoof roof_gemm_kernel(g, opt.threads);
+  const auto roof_gemm = [&] { roof_gemm_kernel.run(); };
   // Eigen's kernels never start threads of their own (EIGEN_DONT_PARALLELIZE), so the roof's and
   // nn's GEMMs are single-threaded inside their teams. Nothing lowers this thread's OpenMP team
   // size: nn workspaces size their per-thread scratch for it when constructed (network.h), and a
@@ -157,7 +146,7 @@ int main(int argc, char** argv) {
   const double slice = opt.seconds / kRounds;
   std::vector<double> roof_g, fwd_r, fb_r, learner_r, fwd_frac, fb_frac, learner_frac;
   for (int round = 0; round < kRounds; ++round) {
-    const double roof = 2.0 * g * g * g / seconds_per_call(roof_gemm, slice) / 1e9;
+    const double roof = roof_gemm_kernel.flops() / seconds_per_call(roof_gemm, slice) / 1e9;
     const double f = 32 / seconds_per_call(forward32, slice);
     const double fb = 640 / seconds_per_call(fwd_bwd, slice);
     const double l = 640 / seconds_per_call(learner, slice);
@@ -173,8 +162,10 @@ int main(int argc, char** argv) {
   const double roof = median(roof_g);
 
   std::printf(
-      "nn_bench: paper network (%d actions, %.2f MFLOP/sample forward), %d thread(s), %s, median of %d rounds\n",
-      opt.actions, fwd_flops / 1e6, opt.threads, parallel, kRounds);
+      "nn_bench: paper network (%d actions, %.2f MFLOP/sample forward), %d thread(s), %s, median of %d rounds\n"
+      "kernels: nn %s (%s)\n",
+      opt.actions, fwd_flops / 1e6, opt.threads, parallel, kRounds,
+      nn::isa_level().empty() ? "one ISA" : nn::isa_level().c_str(), nn::simd_instruction_sets().c_str());
   std::printf("%-50s %10s %9s %8s\n", "measurement", "samples/s", "GFLOP/s", "of roof");
   std::printf("%-50s %10s %9.1f %7.1f%%\n", "Eigen GEMM 1536^3 float (roof)", "-", roof, 100.0);
   const auto line = [&](const char* name, const std::vector<double>& rates, const std::vector<double>& fracs,

@@ -42,7 +42,7 @@ endfunction()
 # Builds library xacktr_<name> from <dir>/src/*.cpp with public headers in <dir>/include, and the
 # alias xacktr::<name>. Sources are globbed so that adding a file needs no CMake edit. Static,
 # except in a build with XACKTR_ISA_VARIANTS (docs/CONTRIBUTING.md, "ISA variants"): there a
-# module marked ISA_VARIANTS is a shared library that xacktr_add_isa_variants() then also builds
+# module marked ISA_VARIANTS is a shared library that xacktr_add_isa_variants(xacktr_<name>) then builds
 # for each x86-64 level, and one marked SHARED_FOR_VARIANTS (a module those link) is shared too,
 # so that the process holds one copy of it.
 function(xacktr_add_module)
@@ -74,18 +74,17 @@ function(xacktr_bind_locally target)
   target_link_options(${target} PRIVATE -Wl,-Bsymbolic-functions)
 endfunction()
 
-# xacktr_add_isa_variants(<name>)
-# In a build with XACKTR_ISA_VARIANTS: builds xacktr_<name> again for each level of
+# xacktr_add_isa_variants(<target>)
+# In a build with XACKTR_ISA_VARIANTS: builds the shared library <target> again for each level of
 # XACKTR_ISA_LEVELS, from the same sources with the same flags, definitions and links plus
-# -march=<level>, as <dir's build dir>/glibc-hwcaps/<level>/libxacktr_<name>.so. The dynamic
-# loader loads the highest level the CPU supports from there instead of the baseline library next
-# to it (glibc's hwcaps subdirectories): one build, kernels chosen per process at start.
-# Call it after the module's last target_link_libraries / target_compile_definitions.
-function(xacktr_add_isa_variants name)
+# -march=<level>, as <its build dir>/glibc-hwcaps/<level>/lib<target>.so. The dynamic loader loads
+# the highest level the CPU supports from there instead of the baseline library next to it
+# (glibc's hwcaps subdirectories): one build, kernels chosen per process at start. Call it after
+# the target's last target_link_libraries / target_compile_definitions.
+function(xacktr_add_isa_variants base)
   if(NOT XACKTR_ISA_VARIANTS)
     return()
   endif()
-  set(base xacktr_${name})
   get_target_property(sources ${base} SOURCES)
   get_target_property(links ${base} LINK_LIBRARIES)
   get_target_property(includes ${base} INCLUDE_DIRECTORIES)
@@ -94,8 +93,12 @@ function(xacktr_add_isa_variants name)
     string(REPLACE "-" "_" suffix ${level})
     set(variant ${base}_${suffix})
     add_library(${variant} SHARED ${sources})
-    target_include_directories(${variant} PRIVATE ${includes})
-    target_link_libraries(${variant} PRIVATE ${links})
+    if(includes)
+      target_include_directories(${variant} PRIVATE ${includes})
+    endif()
+    if(links)
+      target_link_libraries(${variant} PRIVATE ${links})
+    endif()
     if(definitions)
       target_compile_definitions(${variant} PRIVATE ${definitions})
     endif()
