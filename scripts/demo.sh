@@ -1,16 +1,16 @@
 #!/usr/bin/env bash
-# The main job: installs what is missing, builds Release tuned for this machine (the
-# release-native preset: -march=native, about 2x faster training than the portable build on an
-# AVX2 CPU, docs/BENCHMARKS.md), then trains expert-augmented ACKTR on the very-sparse maze until
+# The main job: installs what is missing, builds the portable Release (the release preset: its
+# network and K-FAC kernels load the AVX-512 / AVX2 / SSE2 variant this CPU runs, docs/CONTRIBUTING.md
+# "ISA variants"), then trains expert-augmented ACKTR on the very-sparse maze until
 # it solves it: the automatic expert writes 66 demonstrations, training shows progress on the
 # terminal, and the run ends with a 20-episode evaluation, a plot and one sentence saying how
 # often the agent reached the vest.
-# Environment: XACKTR_DEMO_FRAMES (default 1M raw frames, about 3 minutes on 2 idle cores native),
-# XACKTR_DEMO_PRESET (default release-native; release = the portable build the tests use).
+# Environment: XACKTR_DEMO_FRAMES (default 1M raw frames, about 3 minutes on 2 idle cores),
+# XACKTR_DEMO_PRESET (default release, the portable build the tests use; release-native = -march=native).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
-preset=${XACKTR_DEMO_PRESET:-release-native}
+preset=${XACKTR_DEMO_PRESET:-release}
 cmake --preset "$preset" >/dev/null
 cmake --build --preset "$preset" -j "$(nproc)" --target xacktr
 xacktr=./build/$preset/apps/xacktr/xacktr
