@@ -61,9 +61,6 @@ function(xacktr_add_module)
   if(kind STREQUAL "SHARED")
     xacktr_bind_locally(xacktr_${ARG_NAME})
   endif()
-  if(kind STREQUAL "SHARED" AND ARG_ISA_VARIANTS)
-    target_compile_definitions(xacktr_${ARG_NAME} PRIVATE XACKTR_ISA_VARIANTS=1)  # its build_info reports the level
-  endif()
 endfunction()
 
 # A shared library's calls to functions it defines itself stay inside it: the executable's own

@@ -30,7 +30,8 @@ std::string loaded_isa_level(const void* address) {
   if (dladdr(address, &info) == 0 || info.dli_fname == nullptr) return "";
   const std::string_view path = info.dli_fname;
   const std::string_view name = path.substr(path.rfind('/') + 1);  // npos + 1 == 0: the whole path
-  if (name.find(".so") == std::string_view::npos) return "";       // the main program
+  // The main program, or a module such as Python's _xacktr*.so that has the libraries linked in.
+  if (!name.starts_with("lib") || name.find(".so") == std::string_view::npos) return "";
   constexpr std::string_view kHwcaps = "/glibc-hwcaps/";
   const std::size_t at = path.rfind(kHwcaps);
   if (at == std::string_view::npos) return "baseline";

@@ -8,12 +8,6 @@ namespace xacktr::kfac {
 
 std::string simd_instruction_sets() { return Eigen::SimdInstructionSetsInUse(); }
 
-std::string isa_level() {
-#if defined(XACKTR_ISA_VARIANTS)
-  return loaded_isa_level(reinterpret_cast<const void*>(&simd_instruction_sets));
-#else
-  return "";
-#endif
-}
+std::string isa_level() { return loaded_isa_level(reinterpret_cast<const void*>(&simd_instruction_sets)); }
 
 }  // namespace xacktr::kfac

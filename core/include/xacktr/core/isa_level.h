@@ -15,8 +15,9 @@ namespace xacktr {
 
 // The level the object holding `address` (a function or variable of a library) was loaded for:
 // "x86-64-vN" when loaded from a glibc-hwcaps/x86-64-vN/ directory, "baseline" when it is another
-// shared object, and "" when the address is in the main program (a static build, whose ISA is the
-// one it was compiled for) or in no loaded object.
+// shared library (a file lib*.so*), and "" when the address is in the main program or in a module
+// with the libraries linked in statically (a build without ISA variants: one ISA, the one it was
+// compiled for), or in no loaded object.
 [[nodiscard]] std::string loaded_isa_level(const void* address);
 
 }  // namespace xacktr
