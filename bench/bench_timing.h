@@ -55,4 +55,23 @@ double median_thread_seconds(int repeats, F&& f) {
   return median(std::move(t));
 }
 
+// Median time per call of `fn` over 3-7 blocks of calls filling about `seconds` (few long blocks
+// when a call is slow, so that a loaded machine does not stretch the run without bound).
+template <typename Fn>
+double seconds_per_call(Fn&& fn, double seconds) {
+  fn();  // warm up (page faults, OpenMP team)
+  const auto t0 = std::chrono::steady_clock::now();
+  fn();
+  const double once = std::max(1e-6, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  const int blocks = std::clamp(static_cast<int>(seconds / once), 3, 7);
+  const int per_block = std::max(1, static_cast<int>(seconds / blocks / once));
+  std::vector<double> times;
+  for (int b = 0; b < blocks; ++b) {
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < per_block; ++i) fn();
+    times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / per_block);
+  }
+  return median(std::move(times));
+}
+
 }  // namespace xacktr::bench

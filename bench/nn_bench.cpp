@@ -28,7 +28,7 @@
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using xacktr::bench::seconds_per_call;
 using namespace xacktr;
 
 struct Options {
@@ -36,25 +36,6 @@ struct Options {
   int actions = 18;
   double seconds = 2.0;  // per measurement, over all rounds
 };
-
-// Median time per call of `fn` over 3-7 blocks of calls filling about `seconds` (few long blocks
-// when a call is slow, so that a loaded machine does not stretch the run without bound).
-template <typename Fn>
-double seconds_per_call(Fn&& fn, double seconds) {
-  fn();  // warm up (page faults, OpenMP team)
-  const auto t0 = Clock::now();
-  fn();
-  const double once = std::max(1e-6, std::chrono::duration<double>(Clock::now() - t0).count());
-  const int blocks = std::clamp(static_cast<int>(seconds / once), 3, 7);
-  const int per_block = std::max(1, static_cast<int>(seconds / blocks / once));
-  std::vector<double> times;
-  for (int b = 0; b < blocks; ++b) {
-    const auto start = Clock::now();
-    for (int i = 0; i < per_block; ++i) fn();
-    times.push_back(std::chrono::duration<double>(Clock::now() - start).count() / per_block);
-  }
-  return xacktr::bench::median(std::move(times));
-}
 
 Options parse(int argc, char** argv) {
   Options o;

@@ -19,6 +19,10 @@ expect_rc() {  # expect_rc CODE DESCRIPTION COMMAND...
   fi
 }
 expect_rc 0 "help" "$xacktr" --help
+# --version names the kernels in use: the loaded nn/kfac variant and the CPU's level, or one ISA.
+expect_rc 0 "version" "$xacktr" --version
+grep -Eq "^kernels: nn (x86-64-v[234]|baseline) \(.*\), kfac (x86-64-v[234]|baseline), on a (x86-64-v[234]|baseline) CPU$|^kernels: nn .* \(one ISA: a native or sanitizer build\)$" \
+  "$work/out.txt" || { echo "FAIL: --version kernels line"; cat "$work/out.txt"; failures=$((failures + 1)); }
 expect_rc 2 "no subcommand" "$xacktr"
 expect_rc 2 "unknown subcommand" "$xacktr" frobnicate
 grep -q "unknown subcommand 'frobnicate'" "$work/out.txt" || { echo "FAIL: unknown subcommand message"; failures=$((failures + 1)); }
