@@ -23,17 +23,28 @@ set(XACKTR_SANITIZER "" CACHE STRING
 # arithmetic) also built for x86-64-v3 (AVX2, FMA) and x86-64-v4 (AVX-512), as shared libraries
 # in glibc-hwcaps/ subdirectories; the dynamic loader picks the best the CPU runs (docs/CONTRIBUTING.md,
 # "ISA variants"). Off for native builds (already tuned) and sanitizer builds (static, one ISA).
+# glibc 2.33 or later: the first whose loader searches glibc-hwcaps/ folders.
+include(CheckCSourceCompiles)
+check_c_source_compiles("#include <gnu/libc-version.h>
+#if !defined(__GLIBC__) || __GLIBC__ < 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ < 33)
+#error glibc too old
+#endif
+int main(void) { return gnu_get_libc_version() == 0; }" XACKTR_HAVE_GLIBC_HWCAPS)
 set(xacktr_isa_variants_default OFF)
-if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$"
-   AND NOT XACKTR_NATIVE AND XACKTR_SANITIZER STREQUAL "")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND XACKTR_HAVE_GLIBC_HWCAPS)
   set(xacktr_isa_variants_default ON)
 endif()
-option(XACKTR_ISA_VARIANTS "Build nn and kfac also for x86-64-v3 and -v4, chosen by the loader at start"
+option(XACKTR_ISA_VARIANTS "Portable builds: nn and kfac also for x86-64-v3 and -v4, chosen by the loader at start"
        ${xacktr_isa_variants_default})
 set(XACKTR_ISA_LEVELS x86-64-v3 x86-64-v4)
+# Native and sanitizer builds have one ISA whatever the option says (it may be cached ON from
+# before such a setting).
 if(XACKTR_ISA_VARIANTS AND (XACKTR_NATIVE OR NOT XACKTR_SANITIZER STREQUAL ""))
-  message(FATAL_ERROR "XACKTR_ISA_VARIANTS is for portable builds: not with XACKTR_NATIVE or a sanitizer")
+  message(STATUS "xacktr: no ISA variants in a native or sanitizer build")
+  set(XACKTR_ISA_VARIANTS OFF)
 endif()
+# Build-tree RUNPATHs relative to $ORIGIN, so that a build folder still runs after it is moved.
+set(CMAKE_BUILD_RPATH_USE_ORIGIN ON)
 
 include(cmake/XacktrHelpers.cmake)
 xacktr_configure_toolchain_flags()

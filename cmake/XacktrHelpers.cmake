@@ -73,8 +73,8 @@ endfunction()
 
 # xacktr_add_isa_variants(<target>)
 # In a build with XACKTR_ISA_VARIANTS: builds the shared library <target> again for each level of
-# XACKTR_ISA_LEVELS, from the same sources with the same flags, definitions and links plus
-# -march=<level>, as <its build dir>/glibc-hwcaps/<level>/lib<target>.so. The dynamic loader loads
+# XACKTR_ISA_LEVELS, from the same sources with the same options, definitions and links plus
+# -march=<level>, as glibc-hwcaps/<level>/lib<target>.so beside lib<target>.so. The dynamic loader loads
 # the highest level the CPU supports from there instead of the baseline library next to it
 # (glibc's hwcaps subdirectories): one build, kernels chosen per process at start. Call it after
 # the target's last target_link_libraries / target_compile_definitions.
@@ -86,6 +86,8 @@ function(xacktr_add_isa_variants base)
   get_target_property(links ${base} LINK_LIBRARIES)
   get_target_property(includes ${base} INCLUDE_DIRECTORIES)
   get_target_property(definitions ${base} COMPILE_DEFINITIONS)
+  get_target_property(options ${base} COMPILE_OPTIONS)
+  get_target_property(link_options ${base} LINK_OPTIONS)
   foreach(level IN LISTS XACKTR_ISA_LEVELS)
     string(REPLACE "-" "_" suffix ${level})
     set(variant ${base}_${suffix})
@@ -99,13 +101,18 @@ function(xacktr_add_isa_variants base)
     if(definitions)
       target_compile_definitions(${variant} PRIVATE ${definitions})
     endif()
+    if(options)
+      target_compile_options(${variant} PRIVATE ${options})
+    endif()
+    if(link_options)
+      target_link_options(${variant} PRIVATE ${link_options})
+    endif()
     target_compile_options(${variant} PRIVATE -march=${level})
     if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
       target_compile_options(${variant} PRIVATE -Wno-maybe-uninitialized)  # see XACKTR_NATIVE above
     endif()
-    xacktr_bind_locally(${variant})
     set_target_properties(${variant} PROPERTIES OUTPUT_NAME ${base} LIBRARY_OUTPUT_DIRECTORY
-                                                 ${CMAKE_CURRENT_BINARY_DIR}/glibc-hwcaps/${level})
+                                                 $<TARGET_FILE_DIR:${base}>/glibc-hwcaps/${level})
     # Whatever links the baseline library gets the variants built too.
     add_dependencies(${base} ${variant})
   endforeach()

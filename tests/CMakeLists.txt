@@ -17,8 +17,8 @@ foreach(module nn kfac expert rings metrics runtime)
 endforeach()
 
 # Portable builds: the nn and kfac suites again with the loader held to each lower variant
-# (GLIBC_TUNABLES hides CPU features from it), so every shipped variant passes them on a CPU that
-# runs the highest. XACKTR_ISA_CAP tells the build_info tests which variant to expect.
+# (GLIBC_TUNABLES hides CPU features from it), so that on a CPU that runs x86-64-v4 every shipped
+# variant passes them (on a lower CPU the runs repeat the levels it has).
 if(XACKTR_ISA_VARIANTS)
   set(isa_masks "x86-64-v3=-AVX512F" "baseline=-AVX2")
   foreach(module nn kfac)
@@ -28,7 +28,7 @@ if(XACKTR_ISA_VARIANTS)
       list(GET pair 1 mask)
       add_test(NAME ${module}.isa_variant.${cap} COMMAND xacktr_${module}_tests)
       set_tests_properties(${module}.isa_variant.${cap} PROPERTIES TIMEOUT 600 ENVIRONMENT
-                           "GLIBC_TUNABLES=glibc.cpu.hwcaps=${mask};XACKTR_ISA_CAP=${cap}")
+                           "GLIBC_TUNABLES=glibc.cpu.hwcaps=${mask}")
     endforeach()
   endforeach()
 endif()

@@ -13,10 +13,8 @@ std::string isa_level() { return loaded_isa_level(reinterpret_cast<const void*>(
 bool faster_kernels_unused() {
 #if defined(__AVX2__) && defined(__FMA__)
   return false;
-#elif defined(__x86_64__) && defined(__GNUC__)
-  return __builtin_cpu_supports("avx2") != 0 && __builtin_cpu_supports("fma") != 0;
 #else
-  return false;
+  return cpu_has_avx2_fma();
 #endif
 }
 

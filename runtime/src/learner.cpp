@@ -7,6 +7,8 @@
 #include "wall_clock.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/hash.h"
+#include "xacktr/kfac/build_info.h"
+#include "xacktr/nn/build_info.h"
 #include "xacktr/nn/losses.h"
 
 namespace xacktr::runtime {
@@ -22,6 +24,7 @@ Learner::Learner(const nn::Architecture& arch, const TrainConfig& config, std::s
       optimizer_(make_optimizer(config, network_.layout(), seed, ranks_)),
       rollout_ws_(network_.layout(), rank_share(config.num_envs, ranks_) * config.rollout_steps,
                   nn::WorkspaceMode::kTraining) {
+  if (ranks_ != nullptr) check_ranks_run_the_same_kernels();
   network_.set_params(initial_params);
   network_.set_threads(config.nn_threads);
   const int expert_batch = rank_share(config.expert_batch, ranks_);
@@ -151,6 +154,22 @@ void Learner::check_ranks_agree(const LearnerStats& stats) {
     throw Error(ErrorKind::kInternal, "the ranks' parameters differ after update " +
                                           std::to_string(stats.report.update_index) +
                                           " (a rank runs another build, library or config)");
+  }
+}
+
+// Hosts of one run may differ in CPU: each loads the nn / kfac variant its CPU runs (portable
+// builds), and different variants round differently, so the replicas would drift apart. Refused
+// at the start instead of 50 updates later.
+void Learner::check_ranks_run_the_same_kernels() {
+  const std::string kernels = "nn " + nn::isa_level() + " " + nn::simd_instruction_sets() + ", kfac " +
+                              kfac::isa_level() + " " + kfac::simd_instruction_sets();
+  const std::uint64_t h = hash64(kernels);
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(&h);
+  if (!ranks_->all_equal(std::span(bytes, sizeof h))) {
+    throw_invalid_argument("the ranks run different nn / kfac kernels (this rank: " + kernels +
+                           "): hosts with different CPUs load different ISA variants, whose results differ in "
+                           "their last bits; pin every rank to one level, e.g. mpirun -x "
+                           "GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX512F (docs/scale-out.md)");
   }
 }
 

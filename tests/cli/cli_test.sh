@@ -21,7 +21,7 @@ expect_rc() {  # expect_rc CODE DESCRIPTION COMMAND...
 expect_rc 0 "help" "$xacktr" --help
 # --version names the kernels in use: the loaded nn/kfac variant and the CPU's level, or one ISA.
 expect_rc 0 "version" "$xacktr" --version
-grep -Eq "^kernels: nn (x86-64-v[234]|baseline) \(.*\), kfac (x86-64-v[234]|baseline), on a (x86-64-v[234]|baseline) CPU$|^kernels: nn .* \(one ISA: a native or sanitizer build\)$" \
+grep -Eq "^kernels: nn (x86-64-v[234]|baseline) \(.*\), kfac (x86-64-v[234]|baseline), on a (x86-64-v[234]|baseline) CPU$|^kernels: nn .* \(one ISA: a build without ISA variants\)$" \
   "$work/out.txt" || { echo "FAIL: --version kernels line"; cat "$work/out.txt"; failures=$((failures + 1)); }
 expect_rc 2 "no subcommand" "$xacktr"
 expect_rc 2 "unknown subcommand" "$xacktr" frobnicate

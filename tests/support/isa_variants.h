@@ -1,9 +1,9 @@
 // What a portable build's tests expect of the ISA variants (docs/CONTRIBUTING.md, "ISA variants"):
-// the level of the nn / kfac library the loader should have chosen. The ctest runs that hold the
-// loader to a lower level (GLIBC_TUNABLES masks) say which in XACKTR_ISA_CAP.
+// the level of the nn / kfac library the loader should have chosen, also in the ctest runs that hold
+// the loader to a lower level with GLIBC_TUNABLES masks.
 #pragma once
 
-#include <cstdlib>
+#include <algorithm>
 #include <string>
 #include <string_view>
 
@@ -20,10 +20,10 @@ inline int isa_rank(std::string_view level) {
 }
 
 // The highest level among `built` (space-separated, XACKTR_ISA_VARIANT_LEVELS) that the CPU runs
-// and XACKTR_ISA_CAP (when set) allows, else "baseline".
+// as glibc sees it (cpu_isa_level: GLIBC_TUNABLES masks included, as the loader obeys them), else
+// "baseline".
 inline std::string expected_isa_level(std::string_view built) {
-  int limit = isa_rank(cpu_isa_level());
-  if (const char* cap = std::getenv("XACKTR_ISA_CAP"); cap != nullptr && isa_rank(cap) < limit) limit = isa_rank(cap);
+  const int limit = isa_rank(cpu_isa_level());
   std::string best = "baseline";
   std::size_t begin = 0;
   while (begin < built.size()) {

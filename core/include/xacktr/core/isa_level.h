@@ -8,10 +8,14 @@
 
 namespace xacktr {
 
-// "x86-64-v4", "x86-64-v3", "x86-64-v2" or "baseline": the highest level the CPU supports by its
-// CPUID (GLIBC_TUNABLES masks, which the loader obeys, do not change it). "baseline" on other
-// architectures.
+// "x86-64-v4", "x86-64-v3", "x86-64-v2" or "baseline": the highest level the CPU supports as glibc
+// sees it, GLIBC_TUNABLES masks included (glibc.cpu.hwcaps=-AVX512F makes it x86-64-v3), so the
+// level whose glibc-hwcaps folder the loader searches first. "baseline" without glibc 2.33+ or
+// on other architectures.
 [[nodiscard]] std::string cpu_isa_level();
+
+// Whether the CPU, as glibc sees it (masks included), has AVX2 and FMA.
+[[nodiscard]] bool cpu_has_avx2_fma();
 
 // The level the object holding `address` (a function or variable of a library) was loaded for:
 // "x86-64-vN" when loaded from a glibc-hwcaps/x86-64-vN/ directory, "baseline" when it is another

@@ -16,8 +16,9 @@ namespace xacktr::nn {
 // sanitizer builds: one ISA, the one it was compiled for).
 [[nodiscard]] std::string isa_level();
 
-// True when the loaded nn kernels lack AVX2 + FMA but the CPU has both: a portable build whose
-// glibc-hwcaps variants are missing (or one configured without XACKTR_ISA_VARIANTS), about 2x
+// True when the loaded nn kernels lack AVX2 + FMA but the CPU has both (as glibc sees it: a
+// GLIBC_TUNABLES mask that hides them is a choice, not a fault): a portable build whose
+// glibc-hwcaps variants are missing, or one configured without XACKTR_ISA_VARIANTS, about 2x
 // slower end to end than it could be (docs/BENCHMARKS.md).
 [[nodiscard]] bool faster_kernels_unused();
 

@@ -104,6 +104,8 @@ class Learner {
   void forward_rollout(const Rollout& rollout, LearnerStats& stats);
   void sum_across_ranks(LearnerStats& stats);
   void check_ranks_agree(const LearnerStats& stats);
+  // Collective (every rank, in the constructor): Error(kInvalidArgument) unless all ranks loaded the same kernels.
+  void check_ranks_run_the_same_kernels();
 
   TrainConfig config_;
   Communicator* ranks_;  // null: one process
