@@ -1,8 +1,10 @@
 #include "xacktr/core/isa_level.h"
 
 #include <dlfcn.h>
-#if defined(__x86_64__) && __has_include(<sys/platform/x86.h>)
-#include <sys/platform/x86.h>  // glibc 2.33+: CPU features as glibc (and its loader) sees them
+// glibc 2.33+: CPU features as glibc (and its loader) sees them. The header uses C's _Bool, which
+// clang does not take in C++: clang builds (the fuzz preset) read CPUID, which masks do not change.
+#if defined(__x86_64__) && !defined(__clang__) && __has_include(<sys/platform/x86.h>)
+#include <sys/platform/x86.h>
 #define XACKTR_GLIBC_CPU_FEATURES 1
 #else
 #define XACKTR_GLIBC_CPU_FEATURES 0
@@ -26,6 +28,19 @@ std::string cpu_isa_level() {
   if (v4) return "x86-64-v4";
   if (v3) return "x86-64-v3";
   if (v2) return "x86-64-v2";
+#elif defined(__x86_64__) && defined(__GNUC__)
+  // CPUID through the compiler: the features both GCC and clang can query.
+  const bool v2 = __builtin_cpu_supports("sse3") && __builtin_cpu_supports("ssse3") &&
+                  __builtin_cpu_supports("sse4.1") && __builtin_cpu_supports("sse4.2") &&
+                  __builtin_cpu_supports("popcnt");
+  const bool v3 = v2 && __builtin_cpu_supports("avx") && __builtin_cpu_supports("avx2") &&
+                  __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2") && __builtin_cpu_supports("fma");
+  const bool v4 = v3 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                  __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512dq") &&
+                  __builtin_cpu_supports("avx512vl");
+  if (v4) return "x86-64-v4";
+  if (v3) return "x86-64-v3";
+  if (v2) return "x86-64-v2";
 #endif
   return "baseline";
 }
@@ -33,6 +48,8 @@ std::string cpu_isa_level() {
 bool cpu_has_avx2_fma() {
 #if XACKTR_GLIBC_CPU_FEATURES
   return CPU_FEATURE_ACTIVE(AVX2) && CPU_FEATURE_ACTIVE(FMA);
+#elif defined(__x86_64__) && defined(__GNUC__)
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
 #else
   return false;
 #endif
