@@ -26,9 +26,13 @@ if(XACKTR_ISA_VARIANTS)
       string(REPLACE "=" ";" pair ${entry})
       list(GET pair 0 cap)
       list(GET pair 1 mask)
+      # Its own TMPDIR: ctest runs these beside the same tests registered one by one, and some
+      # use fixed folder names under the temporary directory.
+      set(tmp ${CMAKE_CURRENT_BINARY_DIR}/isa_variant_tmp/${module}.${cap})
+      file(MAKE_DIRECTORY ${tmp})
       add_test(NAME ${module}.isa_variant.${cap} COMMAND xacktr_${module}_tests)
       set_tests_properties(${module}.isa_variant.${cap} PROPERTIES TIMEOUT 600 ENVIRONMENT
-                           "GLIBC_TUNABLES=glibc.cpu.hwcaps=${mask}")
+                           "GLIBC_TUNABLES=glibc.cpu.hwcaps=${mask};TMPDIR=${tmp}")
     endforeach()
   endforeach()
 endif()
