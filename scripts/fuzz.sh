@@ -4,7 +4,8 @@
 # (cmake --preset fuzz && cmake --build --preset fuzz). Seeds come fresh from fuzz_seeds; the
 # growing corpus stays in build/fuzz/corpus/<harness>/ between runs; a finding is written to
 # build/fuzz/findings/ and makes the script exit 1 (copy it into fuzz/regressions/<harness>/ once
-# fixed). Usage: scripts/fuzz.sh SECONDS [HARNESS...]
+# fixed). Usage: scripts/fuzz.sh SECONDS [HARNESS...]; XACKTR_FUZZ_RUNS=N also ends each harness
+# after N executions (libFuzzer's -runs), whichever comes first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:?usage: scripts/fuzz.sh SECONDS [HARNESS...]}
@@ -24,6 +25,8 @@ rm -rf "$build/seeds"
 mkdir -p "$build/findings"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:allocator_may_return_null=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+limits=(-max_total_time="$seconds")
+if [ -n "${XACKTR_FUZZ_RUNS:-}" ]; then limits+=(-runs="$XACKTR_FUZZ_RUNS"); fi
 failed=()
 printf '%-24s %12s %8s %8s\n' harness executions seconds corpus
 for h in "${harnesses[@]}"; do
@@ -35,7 +38,7 @@ for h in "${harnesses[@]}"; do
   fi
   mkdir -p "$build/corpus/$h"
   log=$build/findings/$h.log
-  if ! "$bin/$h" -max_total_time="$seconds" -rss_limit_mb=3072 -malloc_limit_mb=2048 -timeout=20 \
+  if ! "$bin/$h" "${limits[@]}" -rss_limit_mb=3072 -malloc_limit_mb=2048 -timeout=20 \
       -artifact_prefix="$build/findings/$h-" -print_final_stats=1 \
       "$build/corpus/$h" "$build/seeds/$h" >"$log" 2>&1; then
     echo "fuzz.sh: $h found a problem (log: $log):" >&2
