@@ -16,9 +16,15 @@
 //
 // Each Trainer configuration runs --runs times, interleaved (run 1 of every configuration, then
 // run 2, ...); the table gives the median and the spread (min..max) of agent steps/s. Every run
-// trains --updates updates from scratch (a fresh Trainer, fresh temporary run folder).
+// trains --warmup + --updates updates from scratch (a fresh Trainer, fresh temporary run folder)
+// and times the last --updates (from the progress row of update --warmup to the last one): the
+// steady state. The first K-FAC updates are not: updates 1-9 precondition nothing, update 10
+// computes the first preconditioner inline, and the closing checkpoint (60 MB written and synced,
+// after waiting for a pending background refresh: 0.5-0.9 s on the 2-core box) is written once
+// per run here, once per 500 updates in a real one. The default warm-up, 20, is past the first
+// scheduled refresh's use; --warmup 0 times the whole run() instead.
 //
-//   train_bench [--config FILE] [--env NAME] [--envs N] [--updates N] [--runs N] [--actor-threads N]
+//   train_bench [--config FILE] [--env NAME] [--envs N] [--updates N] [--warmup N] [--runs N] [--actor-threads N]
 //               [--nn-threads N] [--expert FILE | --expert-episodes N] [--modes sync,pipelined]
 //               [--experts none,expert] [--limit-seconds S] [--no-limits] [--no-train]
 //
@@ -33,7 +39,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <memory>
+#include <numeric>
 #include <string>
 #include <thread>
 #include <vector>
@@ -72,6 +80,7 @@ struct Options {
   std::string env = "maze:my-way-home-very-sparse";
   int envs = 32;
   int updates = 3;
+  int warmup = 20;
   int runs = 1;
   int actor_threads = 1;
   int nn_threads = 2;
@@ -126,8 +135,9 @@ class TimedEnv final : public emu::Env {
 };
 
 struct RunResult {
-  double steps_per_second = 0;
-  double seconds = 0;
+  double steps_per_second = 0;        // over the timed updates (after the warm-up)
+  double whole_steps_per_second = 0;  // over the whole run(): warm-up, timed updates, closing checkpoint
+  double seconds = 0;                 // the whole run()
   std::int64_t frames = 0;
   rt::TimeBreakdown t;
   double emulation = 0;  // seconds in core env step/reset, summed over the actor threads
@@ -140,10 +150,14 @@ RunResult run_trainer(const Options& o, rt::TrainConfig config, const std::share
   if (dir == nullptr) xacktr::throw_io(tmpl, "cannot create a temporary run folder");
   config.out_dir = dir;
   config.mode = mode;
-  config.total_frames = static_cast<std::int64_t>(o.updates) * config.frames_per_update();
+  config.total_frames = static_cast<std::int64_t>(o.warmup + o.updates) * config.frames_per_update();
+  // Progress rows at the start and the end of the timed updates (and between).
+  config.log_interval_updates = o.warmup > 0 ? std::gcd(o.warmup, o.updates) : o.updates;
   if (!expert) config.expert_path.clear();
   auto emulation_ns = std::make_unique<std::atomic<std::int64_t>>(0);
   rt::TrainerHooks hooks;
+  std::map<std::int64_t, rt::ProgressRow> rows;  // written on the inference thread, read after run()
+  hooks.on_progress = [&rows](const rt::ProgressRow& row) { rows[row.update] = row; };
   std::atomic<std::int64_t>* counter = emulation_ns.get();
   const std::string env_name = config.env;
   hooks.make_core_env = [counter, env_name](int) {
@@ -161,8 +175,17 @@ RunResult run_trainer(const Options& o, rt::TrainConfig config, const std::share
     result.t = trainer.time_breakdown();
   }
   result.emulation = static_cast<double>(counter->load(std::memory_order_relaxed)) * 1e-9;
-  result.steps_per_second =
-      static_cast<double>(result.frames) / config.preprocess.frame_skip / std::max(1e-9, result.seconds);
+  const double skip = config.preprocess.frame_skip;
+  result.whole_steps_per_second = static_cast<double>(result.frames) / skip / std::max(1e-9, result.seconds);
+  result.steps_per_second = result.whole_steps_per_second;
+  if (o.warmup > 0) {
+    const auto from = rows.find(o.warmup);
+    const auto to = rows.find(o.warmup + o.updates);
+    if (from == rows.end() || to == rows.end())
+      throw xacktr::Error(xacktr::ErrorKind::kInternal, "train_bench: a timed update was not logged");
+    result.steps_per_second = static_cast<double>(to->second.frames - from->second.frames) / skip /
+                              std::max(1e-9, to->second.seconds - from->second.seconds);
+  }
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
   return result;
@@ -224,11 +247,11 @@ Options parse(int argc, char** argv) {
       continue;
     }
     if (i + 1 >= argc) {
-      std::fprintf(
-          stderr,
-          "usage: train_bench [--config FILE] [--env NAME] [--envs N] [--updates N] [--runs N] [--actor-threads N] "
-          "[--nn-threads N] [--expert FILE | --expert-episodes N] [--modes sync,pipelined] "
-          "[--experts none,expert] [--limit-seconds S] [--no-limits] [--no-train]\n");
+      std::fprintf(stderr,
+                   "usage: train_bench [--config FILE] [--env NAME] [--envs N] [--updates N] [--warmup N] [--runs N] "
+                   "[--actor-threads N] "
+                   "[--nn-threads N] [--expert FILE | --expert-episodes N] [--modes sync,pipelined] "
+                   "[--experts none,expert] [--limit-seconds S] [--no-limits] [--no-train]\n");
       std::exit(2);
     }
     const std::string v = argv[++i];
@@ -240,6 +263,8 @@ Options parse(int argc, char** argv) {
       o.envs = parse_int(arg, v, 1, 4096);
     } else if (arg == "--updates") {
       o.updates = parse_int(arg, v, 1, 1000000);
+    } else if (arg == "--warmup") {
+      o.warmup = parse_int(arg, v, 0, 1000000);
     } else if (arg == "--runs") {
       o.runs = parse_int(arg, v, 1, 1000);
     } else if (arg == "--actor-threads") {
@@ -323,27 +348,34 @@ int run(int argc, char** argv) {
       cases.push_back({rt::TrainMode::kPipelined, e == 1, e == 1 ? "pipelined + expert" : "pipelined", {}});
     }
   }
-  std::printf("\nB. Trainer::run(), %d updates (%lld frames) per run, %d run(s) per configuration, interleaved:\n",
-              o.updates, static_cast<long long>(o.updates) * static_cast<long long>(base.frames_per_update()), o.runs);
+  std::printf(
+      "\nB. Trainer::run(), %d updates (%lld frames) timed after %d warm-up updates per run, %d run(s) per "
+      "configuration, interleaved:\n",
+      o.updates, static_cast<long long>(o.updates) * static_cast<long long>(base.frames_per_update()), o.warmup,
+      o.runs);
   std::fflush(stdout);
   for (int r = 0; r < o.runs; ++r) {
     for (Case& c : cases) c.runs.push_back(run_trainer(o, base, sampler, c.expert, c.mode));
   }
 
   const int skip = base.preprocess.frame_skip;
-  std::printf("\n  %-20s %16s %18s %9s %9s  %s\n", "configuration", "agent steps/s", "(min..max)", "frames/s",
-              "vs 1500", "vs 1070 steps/s");
+  std::printf("\n  %-20s %16s %18s %9s %9s  %-16s %s\n", "configuration", "agent steps/s", "(min..max)", "frames/s",
+              "vs 1500", "vs 1070 steps/s", "whole run()");
   for (const Case& c : cases) {
     std::vector<double> sps;
     for (const RunResult& rr : c.runs) sps.push_back(rr.steps_per_second);
+    std::vector<double> whole;
+    for (const RunResult& rr : c.runs) whole.push_back(rr.whole_steps_per_second);
     const double med = median(sps);
-    std::printf("  %-20s %16.0f %8.0f..%-9.0f %9.0f %8.2fx  %.2fx\n", c.name.c_str(), med,
+    char vs_steps[16];
+    std::snprintf(vs_steps, sizeof vs_steps, "%.2fx", med / kPaperAgentStepsPerSecond);
+    std::printf("  %-20s %16.0f %8.0f..%-9.0f %9.0f %8.2fx  %-16s %.0f\n", c.name.c_str(), med,
                 *std::min_element(sps.begin(), sps.end()), *std::max_element(sps.begin(), sps.end()), med * skip,
-                med * skip / kPaperFramesPerSecond, med / kPaperAgentStepsPerSecond);
+                med * skip / kPaperFramesPerSecond, vs_steps, median(whole));
   }
-  std::printf("\n  time breakdown of the median run, seconds (%% of wall):\n");
-  std::printf("  %-20s %7s | %-42s %16s %16s | %16s %16s\n", "configuration", "wall", "acting | actors busy | core env",
-              "inference", "waiting", "learner busy", "learner idle");
+  std::printf("\n  time breakdown of the median run, the whole run(), seconds (%% of wall):\n");
+  std::printf("  %-20s %7s | %-42s %16s %16s %16s | %16s %16s\n", "configuration", "wall",
+              "acting | actors busy | core env", "inference", "waiting", "checkpoint", "learner busy", "learner idle");
   for (const Case& c : cases) {
     std::vector<const RunResult*> order;
     for (const RunResult& rr : c.runs) order.push_back(&rr);
@@ -355,9 +387,11 @@ int run(int argc, char** argv) {
     char acting[80];
     std::snprintf(acting, sizeof acting, "%6.1f (%3.0f%%) actors %5.1f core %5.1f", m.t.acting, pct(m.t.acting),
                   m.t.emulation, m.emulation);
-    std::printf("  %-20s %7.1f | %-42s %8.1f (%3.0f%%) %8.1f (%3.0f%%) | %8.1f (%3.0f%%) %8.1f (%3.0f%%)\n",
-                c.name.c_str(), m.t.wall, acting, m.t.inference, pct(m.t.inference), m.t.waiting, pct(m.t.waiting),
-                m.t.learner, pct(m.t.learner), m.t.learner_idle, pct(m.t.learner_idle));
+    std::printf(
+        "  %-20s %7.1f | %-42s %8.1f (%3.0f%%) %8.1f (%3.0f%%) %8.2f (%3.0f%%) | %8.1f (%3.0f%%) %8.1f (%3.0f%%)\n",
+        c.name.c_str(), m.t.wall, acting, m.t.inference, pct(m.t.inference), m.t.waiting, pct(m.t.waiting),
+        m.t.checkpointing, pct(m.t.checkpointing), m.t.learner, pct(m.t.learner), m.t.learner_idle,
+        pct(m.t.learner_idle));
   }
   std::printf(
       "\n  acting = the inference thread waiting for the actor threads to step the envs; actors busy = the actor\n"
@@ -365,7 +399,8 @@ int run(int argc, char** argv) {
       "  seconds inside the core envs' step/reset alone (emulation without preprocessing, this benchmark's shim); "
       "inference =\n"
       "  policy forward + sampling (0 when the Trainer does not split it out); waiting = for parameters or a free\n"
-      "  rollout buffer. Paper anchor: about 1,500 frames/s (quoted as about 1,070 agent steps/s) on i7 + GTX 1080.\n");
+      "  rollout buffer; checkpoint = the run's closing checkpoint (it waits for a pending K-FAC refresh). Paper "
+      "anchor: about 1,500 frames/s (quoted as about 1,070 agent steps/s) on i7 + GTX 1080.\n");
   return 0;
 }
 

@@ -221,7 +221,7 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
   std::printf("%s: %lld updates, %lld frames, %lld episodes, return mean %.3f median %.3f, %.0f frames/s\n",
               p.interrupted ? "stopped" : "done", static_cast<long long>(p.update), static_cast<long long>(p.frames),
               static_cast<long long>(p.episodes), p.mean_return, p.median_return, p.frames_per_second);
-  const double other = t.wall - t.acting - t.inference - t.waiting;
+  const double other = t.wall - t.acting - t.inference - t.waiting - t.checkpointing - t.evaluating;
   std::printf("time: wall %.1f s\n", t.wall);
   std::string per_thread;
   for (std::size_t i = 0; i < t.actor_busy.size(); ++i) {
@@ -239,8 +239,9 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
                                               : "waiting for the actor threads";
   std::printf("  emulation + preprocessing: %.1f s (%s: %s s)\n", t.emulation, shares, per_thread.c_str());
   std::printf(
-      "  inference thread: inference %.1f s, env steps %.1f s (%s), waiting for the learner %.1f s, other %.1f s\n",
-      t.inference, t.acting, steps, t.waiting, other);
+      "  inference thread: inference %.1f s, env steps %.1f s (%s), waiting for the learner %.1f s, checkpoints "
+      "%.1f s, evaluations %.1f s, other %.1f s\n",
+      t.inference, t.acting, steps, t.waiting, t.checkpointing, t.evaluating, other);
   std::printf("  learner thread: busy %.1f s, idle %.1f s\n", t.learner, t.learner_idle);
   std::printf("checkpoint: %s\n", trainer.checkpoint_path().string().c_str());
   if (!a.plot.empty()) {

@@ -271,10 +271,16 @@ void TrainingRun::report_health() {
   m_.hooks.on_health(h);
 }
 
+void TrainingRun::evaluate() {
+  const auto from = Clock::now();
+  evaluate_and_log();
+  evaluating_ += seconds_since(from);
+}
+
 // Evaluation envs are made afresh, so they re-read the level or cartridge from disk: one whose
 // content differs from the training envs' (the file was edited mid-run) skips the evaluation
 // with a warning instead of logging returns of another game.
-void TrainingRun::evaluate() {
+void TrainingRun::evaluate_and_log() {
   std::unique_ptr<emu::Env> first = m_.make_env(0);
   if (first->content_hash() != content_hash_) {
     log_warn("evaluation at update " + std::to_string(m_.book.update) + " skipped: " + config_.env +
@@ -296,8 +302,10 @@ void TrainingRun::evaluate() {
 }
 
 void TrainingRun::checkpoint() {
+  const auto from = Clock::now();
   m_.save_checkpoint();
   checkpointed_ = m_.book.update;
+  checkpointing_ += seconds_since(from);
 }
 
 // The state is a consistent one between updates only if no rollout was half collected: then the
@@ -330,6 +338,8 @@ void TrainingRun::fill_breakdown(TimeBreakdown& t) const {
   t.acting = m_.source->stepping_seconds() - stepping_at_start_;
   t.inference = m_.policy->seconds() - inference_at_start_;
   t.waiting = waiting_;
+  t.checkpointing = checkpointing_;
+  t.evaluating = evaluating_;
   t.learner = static_cast<double>(learner_.busy_ns()) * 1e-9;
   t.learner_idle = learner_.idle_seconds();
   t.shared_forwards = shared_forwards_;

@@ -64,7 +64,8 @@ class TrainingRun {
   void log_update();
   void record_milestones(const EpisodeRecord& e);
   void report_health();
-  void evaluate();
+  void evaluate();  // evaluate_and_log(), timed
+  void evaluate_and_log();
   void checkpoint();
   [[noreturn]] void stop_on_failure(const std::exception_ptr& learner_failure);
   void fill_breakdown(TimeBreakdown& breakdown) const;
@@ -95,6 +96,8 @@ class TrainingRun {
   std::int64_t pushed_ = 0;           // rollouts handed to the learner
   std::int64_t checkpointed_ = -1;    // update of the newest checkpoint on disk
   double waiting_ = 0;                // seconds waiting for parameters or a free buffer
+  double checkpointing_ = 0;          // seconds in checkpoint()
+  double evaluating_ = 0;             // seconds in evaluate()
   std::int64_t shared_forwards_ = 0;  // TimeBreakdown::shared_forwards
   bool between_rollouts_ = true;      // false while a rollout is half collected
   bool goal_reached_ = false;         // an evaluation reached stop_at_eval_mean (the writer's; agreed on)

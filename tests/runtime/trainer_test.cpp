@@ -354,6 +354,7 @@ TEST(Trainer, StopAtEvalMeanEndsTheRunAsFinishedAndItsResumeStaysDone) {
     const TrainProgress p = trainer.run();
     EXPECT_EQ(p.update, 3) << "the evaluation after update 2 reached the goal";
     EXPECT_FALSE(p.interrupted);
+    EXPECT_GT(trainer.time_breakdown().evaluating, 0.0);
   }
   const std::vector<EvalRow> rows = read_eval_csv(c.out_dir / "eval.csv");
   ASSERT_EQ(rows.size(), 1U);
@@ -464,7 +465,8 @@ TEST(Trainer, SynchronousHealthHasNoParameterLagAndAlternatingThreads) {
   ASSERT_EQ(t.actor_busy.size(), 3U);
   EXPECT_GT(t.actor_busy[0], 0.0);
   EXPECT_DOUBLE_EQ(t.emulation, t.actor_busy[0] + t.actor_busy[1] + t.actor_busy[2]);
-  EXPECT_LE(t.acting + t.inference + t.waiting, t.wall);
+  EXPECT_GT(t.checkpointing, 0.0);  // the closing checkpoint at least
+  EXPECT_LE(t.acting + t.inference + t.waiting + t.checkpointing + t.evaluating, t.wall);
   EXPECT_LE(t.learner + t.learner_idle, t.wall);
   // Every share is stepped only while the inference thread is in ActorPool::step.
   for (double busy : t.actor_busy) EXPECT_LE(busy, t.acting);

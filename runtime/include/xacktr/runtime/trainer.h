@@ -62,6 +62,8 @@ struct TimeBreakdown {
   std::vector<double> actor_busy;  // the same per stepping share (ExperienceSource::busy_seconds): the inference
                                    // thread's own first when it steps a share (0 actor threads, or synchronous
                                    // mode), which is then also in `acting`; then one per actor thread
+  double checkpointing = 0;        // inference thread: writing checkpoints (the periodic ones and the last)
+  double evaluating = 0;           // inference thread: periodic and end-of-run evaluations
   double wall = 0;
   std::int64_t shared_forwards = 0;  // updates whose rollout forward was the inference thread's (synchronous)
 };
