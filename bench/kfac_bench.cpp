@@ -32,11 +32,11 @@
 
 #include "bench_timing.h"
 #include "xacktr/core/rng.h"
-#include "xacktr/kfac/build_info.h"
 #include "xacktr/kfac/kfac_optimizer.h"
 #include "xacktr/nn/architecture.h"
 #include "xacktr/nn/losses.h"
 #include "xacktr/nn/network.h"
+#include "xacktr/runtime/kernels.h"
 #include "xacktr/runtime/learner.h"
 #include "xacktr/runtime/rollout.h"
 #include "xacktr/runtime/train_config.h"
@@ -217,11 +217,10 @@ int run_learner(int updates, int warmup, int block, int threads, const KfacConfi
       (kfac.refresh_interval_updates - (kfac_warmup - kfac.cold_iterations) % kfac.refresh_interval_updates) %
       kfac.refresh_interval_updates;
   std::printf(
-      "learner update: paper net, batch %d, %d nn threads, Eigen %d.%d.%d, kfac kernels %s (%s)\n"
+      "learner update: paper net, batch %d, %d nn threads, Eigen %d.%d.%d\n%s\n"
       "timing: %d K-FAC / %d SGD warm-up updates, then %d rounds of one %d-update block per side, alternating\n",
       batch, threads, EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION,
-      xacktr::kfac::isa_level().empty() ? "one ISA" : xacktr::kfac::isa_level().c_str(),
-      xacktr::kfac::simd_instruction_sets().c_str(), kfac_warmup, warmup, rounds, block);
+      xacktr::runtime::kernels_description().c_str(), kfac_warmup, warmup, rounds, block);
   std::printf(
       "kfac: stats_sample_fraction %.4g (%d samples), stats_conv_location_stride %d, stats_interval_updates %d, "
       "refresh every %d (lag %d, %s, nice %d), eigen_max_dim %d, low_rank_a_rank %d (power iterations %d)\n",

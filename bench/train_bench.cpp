@@ -59,8 +59,8 @@
 #include "xacktr/expert/solver.h"
 #include "xacktr/kfac/build_info.h"
 #include "xacktr/kfac/config.h"
-#include "xacktr/nn/build_info.h"
 #include "xacktr/runtime/expert_source.h"
+#include "xacktr/runtime/kernels.h"
 #include "xacktr/runtime/train_config.h"
 #include "xacktr/runtime/trainer.h"
 
@@ -322,10 +322,7 @@ int run(int argc, char** argv) {
       o.env.c_str(), o.envs, base.rollout_steps, base.preprocess.frame_skip, o.actor_threads, o.nn_threads,
       xacktr::kfac::statistics_sample_count(o.envs * base.rollout_steps, base.kfac), o.envs * base.rollout_steps, load1,
       std::thread::hardware_concurrency());
-  const std::string nn_level = xacktr::nn::isa_level();
-  std::printf("kernels: nn %s, kfac %s (%s)\n", nn_level.empty() ? "one ISA" : nn_level.c_str(),
-              xacktr::kfac::isa_level().empty() ? "one ISA" : xacktr::kfac::isa_level().c_str(),
-              xacktr::nn::simd_instruction_sets().c_str());
+  std::printf("%s\n", rt::kernels_description().c_str());
 
   std::shared_ptr<const ex::ExpertSampler> sampler;
   if (o.with_expert) sampler = make_sampler(o, base);

@@ -18,6 +18,7 @@
 #include "xacktr/nn/build_info.h"
 #include "xacktr/runtime/actor_pool.h"
 #include "xacktr/runtime/communicator.h"
+#include "xacktr/runtime/kernels.h"
 #include "xacktr/runtime/plot.h"
 #include "xacktr/runtime/trainer.h"
 
@@ -154,7 +155,7 @@ void train_ranks(const TrainArgs& a, std::unique_ptr<runtime::Communicator> worl
   std::printf(
       "threads: nn %d, actors %d%s\n", used.nn_threads, used.actor_threads,
       automatic ? (" (\"auto\" on " + std::to_string(std::thread::hardware_concurrency()) + " cores)").c_str() : "");
-  std::printf("%s\n", kernels_description().c_str());
+  std::printf("%s\n", runtime::kernels_description().c_str());
   std::printf("K-FAC eigendecompositions: %s\n", kfac::eigendecomposition_backend().c_str());
   std::fflush(stdout);
   if (nn::faster_kernels_unused()) {

@@ -19,9 +19,4 @@ void add_expert_command(CLI::App& app);
 void add_metrics_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
 
-// One line saying which kernels this process runs, for `--version` and the start of `train`:
-// "kernels: nn x86-64-v4 (AVX512, FMA, ...), kfac x86-64-v4, on a x86-64-v4 CPU" in portable
-// builds, "kernels: nn AVX512, FMA, ... (one ISA: a build without ISA variants)" otherwise.
-[[nodiscard]] std::string kernels_description();
-
 }  // namespace xacktr::cli

@@ -7,11 +7,12 @@
 
 #include "commands.h"
 #include "xacktr/core/error.h"
+#include "xacktr/runtime/kernels.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"xacktr: expert-augmented actor-critic (ACKTR + expert gradient) on multicore CPUs"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "xacktr 0.1.0\n" + xacktr::cli::kernels_description());
+  app.set_version_flag("--version", "xacktr 0.1.0\n" + xacktr::runtime::kernels_description());
   xacktr::cli::add_envs_command(app);
   xacktr::cli::add_render_command(app);
   xacktr::cli::add_play_command(app);

@@ -7,9 +7,8 @@
 #include "wall_clock.h"
 #include "xacktr/core/error.h"
 #include "xacktr/core/hash.h"
-#include "xacktr/kfac/build_info.h"
-#include "xacktr/nn/build_info.h"
 #include "xacktr/nn/losses.h"
+#include "xacktr/runtime/kernels.h"
 
 namespace xacktr::runtime {
 
@@ -161,8 +160,7 @@ void Learner::check_ranks_agree(const LearnerStats& stats) {
 // builds), and different variants round differently, so the replicas would drift apart. Refused
 // at the start instead of 50 updates later.
 void Learner::check_ranks_run_the_same_kernels() {
-  const std::string kernels = "nn " + nn::isa_level() + " " + nn::simd_instruction_sets() + ", kfac " +
-                              kfac::isa_level() + " " + kfac::simd_instruction_sets();
+  const std::string kernels = loaded_kernels();
   const std::uint64_t h = hash64(kernels);
   const auto* bytes = reinterpret_cast<const std::uint8_t*>(&h);
   if (!ranks_->all_equal(std::span(bytes, sizeof h))) {
