@@ -5,7 +5,9 @@
 //   learner step, batch 640: forward + sampled-Fisher backward (G side only) + loss backward
 // Each line prints samples/s, GFLOP/s and the fraction of the GEMM roof.
 //
-//   build/release/bench/nn_bench [--threads N] [--actions A] [--seconds S]
+//   build/release/bench/nn_bench [--threads N] [--actions A] [--seconds S] [--profile forward32|fwd-bwd640]
+// --profile runs only that measurement, for --seconds, without the roof: a target for
+// `perf record` (docs/BENCHMARKS.md, "Where the network's time goes").
 // Plain timed main (medians of interleaved rounds); linked through xacktr_add_bench.
 #include <algorithm>
 #include <chrono>
@@ -35,6 +37,7 @@ struct Options {
   int threads = 2;
   int actions = 18;
   double seconds = 2.0;  // per measurement, over all rounds
+  std::string profile;   // "" (the whole report), "forward32" or "fwd-bwd640"
 };
 
 Options parse(int argc, char** argv) {
@@ -54,8 +57,15 @@ Options parse(int argc, char** argv) {
       o.actions = std::atoi(value());
     } else if (arg == "--seconds") {
       o.seconds = std::atof(value());
+    } else if (arg == "--profile") {
+      o.profile = value();
+      if (o.profile != "forward32" && o.profile != "fwd-bwd640") {
+        std::fprintf(stderr, "nn_bench: --profile takes forward32 or fwd-bwd640\n");
+        std::exit(2);
+      }
     } else {
-      std::fprintf(stderr, "usage: nn_bench [--threads N] [--actions A] [--seconds S]\n");
+      std::fprintf(stderr,
+                   "usage: nn_bench [--threads N] [--actions A] [--seconds S] [--profile forward32|fwd-bwd640]\n");
       std::exit(2);
     }
   }
@@ -76,10 +86,6 @@ int main(int argc, char** argv) {
   const char* parallel = "no OpenMP: 1 thread";
 #endif
 
-  // The roof: a large square float GEMM in the kernels the network runs (gemm_roof.h).
-  const int g = 1536;
-  bench::GemmRoof roof_gemm_kernel(g, opt.threads);
-  const auto roof_gemm = [&] { roof_gemm_kernel.run(); };
   // Eigen's kernels never start threads of their own (EIGEN_DONT_PARALLELIZE), so the roof's and
   // nn's GEMMs are single-threaded inside their teams. Nothing lowers this thread's OpenMP team
   // size: nn workspaces size their per-thread scratch for it when constructed (network.h), and a
@@ -120,6 +126,18 @@ int main(int argc, char** argv) {
     net.backward(train, d_logits, d_values, grads, {.param_grads = false});  // stands in for Fisher targets
     net.backward(train, d_logits, d_values, grads);
   };
+
+  if (!opt.profile.empty()) {
+    const bool fwd = opt.profile == "forward32";
+    const double per_call = fwd ? seconds_per_call(forward32, opt.seconds) : seconds_per_call(fwd_bwd, opt.seconds);
+    std::printf("nn_bench --profile %s: %.0f samples/s\n", opt.profile.c_str(), (fwd ? 32 : 640) / per_call);
+    return 0;
+  }
+
+  // The roof: a large square float GEMM in the kernels the network runs (gemm_roof.h).
+  const int g = 1536;
+  bench::GemmRoof roof_gemm_kernel(g, opt.threads);
+  const auto roof_gemm = [&] { roof_gemm_kernel.run(); };
 
   // Rounds interleave the roof with the measurements, so that load from other processes hits both;
   // each round's ratio is taken within the round and the median round is reported.

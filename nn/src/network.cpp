@@ -6,25 +6,18 @@
 #include <cstring>
 
 #include "parallel.h"
+#include "team_work.h"
 #include "xacktr/core/error.h"
 
 namespace xacktr::nn {
 namespace {
 
+using detail::split_range;
+using detail::team_for;
 using Eigen::Index;
 
 template <typename Scalar>
 using StridedMap = Eigen::Map<Matrix<Scalar>, 0, Eigen::OuterStride<>>;
-
-// dst = product, or dst += product: the gradient GEMMs either start or accumulate.
-template <typename Dst, typename Product>
-void assign_or_add(Dst&& dst, const Product& product, bool accumulate) {
-  if (accumulate) {
-    dst.noalias() += product;
-  } else {
-    dst.noalias() = product;
-  }
-}
 
 template <typename Scalar>
 void set_ones_row(Scalar* data, Index rows, Index cols) {
@@ -38,28 +31,6 @@ void set_ones_row(Buffer& buffer, Index rows, Index cols) {
 // Patch floats per lowering chunk: 1 MiB of float32, so that a chunk's patches are still in cache
 // when its GEMM reads them.
 constexpr Index kChunkFloats = Index{1} << 18U;
-// Multiply-adds a layer must have before its chunks are split across threads.
-constexpr double kParallelMinMacs = 1 << 20;
-
-// Calls body(begin, count, part) for `parts` contiguous pieces of [0, total), in parallel on a team
-// of `parts` threads (each running its Eigen calls single-threaded).
-template <typename Body>
-int split_range(int parts, Index total, Body&& body) {
-  parts = static_cast<int>(std::clamp<Index>(parts, 1, std::max<Index>(total, 1)));
-  [[maybe_unused]] const int team = parts;
-  [[maybe_unused]] const bool parallel_worthwhile = parts > 1;
-  XACKTR_NN_PARALLEL_CHUNKS
-  for (int p = 0; p < parts; ++p) {
-    const Index begin = total * p / parts;
-    const Index end = total * (p + 1) / parts;
-    body(begin, end - begin, p);
-  }
-  return parts;
-}
-
-// Threads worth using for `macs` multiply-adds.
-int team_for(int team, double macs) { return macs >= kParallelMinMacs ? team : 1; }
-
 // The sample chunks of a conv layer's lowering for a batch of n: at most max_chunk samples each
 // (the workspace's scratch size), sizes within one sample of each other, and, when the layer is
 // split across a team, a multiple of the team size of them so that every thread gets the same
@@ -74,7 +45,7 @@ struct Chunks {
 
 Chunks chunks_for(Index n, Index max_chunk, int team, double macs) {
   Chunks ch{.n = n, .count = (n + max_chunk - 1) / max_chunk};
-  ch.parallel = team > 1 && n > 1 && macs >= kParallelMinMacs;
+  ch.parallel = team > 1 && n > 1 && macs >= detail::kParallelMinMacs;
   if (ch.parallel) ch.count = std::min(n, (ch.count + team - 1) / team * team);
   return ch;
 }
@@ -111,6 +82,12 @@ BasicWorkspace<Scalar>::BasicWorkspace(const NetworkLayout& layout, int max_batc
       conv_grad_[i].setZero(static_cast<Index>(l.out_dim) * cols);
     }
     conv_out_[i].setZero(static_cast<Index>(l.out_dim) * cols);
+  }
+  if (training) {
+    // backward's transposed weight gradients of every layer but fc use the scratch too
+    for (std::size_t l = 0; l < layers.size(); ++l) {
+      if (l != layout.fc_layer()) scratch_size = std::max(scratch_size, static_cast<Index>(layers[l].param_count()));
+    }
   }
   scratch_.resize(static_cast<std::size_t>(std::max(1, detail::max_threads())));
   for (Buffer& b : scratch_) b.setZero(scratch_size);
@@ -400,22 +377,10 @@ void BasicNetwork<Scalar>::backward(BasicWorkspace<Scalar>& ws, std::span<const 
   } else {
     g_value = ConstMatrixMap<Scalar>(d_values.data(), 1, n);
   }
-  // dW = G^T A summed over columns, split over threads by columns (samples*locations) into
-  // per-thread partial sums added in a fixed order.
   const auto weight_grad = [&](std::size_t l, const auto& g_out, const auto& inputs) {
-    auto dst = view(grads, l);
     const double macs = layers[l].macs_per_sample() * static_cast<double>(n);
-    const int parts = split_range(team_for(team_size, macs), g_out.cols(), [&](Index b, Index c, int p) {
-      if (p == 0) {
-        assign_or_add(dst, g_out.middleCols(b, c) * inputs.middleCols(b, c).transpose(), acc);
-      } else {
-        MatrixMap<Scalar> part(ws.grad_scratch_[static_cast<std::size_t>(p - 1)].data(), dst.rows(), dst.cols());
-        part.noalias() = g_out.middleCols(b, c) * inputs.middleCols(b, c).transpose();
-      }
-    });
-    for (int p = 1; p < parts; ++p) {
-      dst += MatrixMap<Scalar>(ws.grad_scratch_[static_cast<std::size_t>(p - 1)].data(), dst.rows(), dst.cols());
-    }
+    detail::weight_gradient<Scalar>(view(grads, l), g_out, inputs, l != layout_.fc_layer(), team_for(team_size, macs),
+                                    ws.scratch_, ws.grad_scratch_, acc);
   };
   ConstMatrixMap<Scalar> head_in(ws.fc_out_.data(), units + 1, n);
   if (options.param_grads) {

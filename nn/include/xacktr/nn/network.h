@@ -116,7 +116,8 @@ class BasicWorkspace {
   Buffer policy_grad_;             // A x max_batch
   Buffer value_grad_;              // max_batch
   // Per-thread scratch for chunked lowering: inference patches and backward patch gradients of
-  // chunk_samples_[l] samples at a time, sized to stay in cache.
+  // chunk_samples_[l] samples at a time, sized to stay in cache; in backward also the transposed
+  // weight gradient of one layer (any but fc) per part.
   std::vector<Buffer> scratch_;
   std::vector<int> chunk_samples_;  // per conv layer
   // kTraining only: per-thread partial weight gradients (threads > 0) of the largest layer.
