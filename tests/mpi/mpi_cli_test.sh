@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # `mpirun -np 2 xacktr train` end to end (docs/scale-out.md): two runs write the same checkpoint
 # bytes, a resume under 2 ranks continues bit for bit, a checkpoint refuses another rank count, an
-# uneven split is refused, and a killed rank ends the job within 10 s naming it while the last
-# checkpoint stays valid. Usage: mpi_cli_test.sh MPIEXEC XACKTR WORKDIR (as root, with
+# uneven split and ranks on different kernels are refused, and a killed rank ends the job within
+# 10 s naming it while the last checkpoint stays valid. Usage: mpi_cli_test.sh MPIEXEC XACKTR WORKDIR (as root, with
 # OMPI_ALLOW_RUN_AS_ROOT=1 and OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 set).
 set -u
 mpiexec=$1
@@ -46,6 +46,21 @@ check "the refusal names both rank counts" grep -q "written by a run of 2 rank(s
 ranks2 train "${train_args[@]}" --envs 3 --frames 240 --out "$work/d" >"$work/out.txt" 2>&1
 check "3 envs over 2 ranks is refused" test $? -ne 0
 check "the refusal says why" grep -q "must be multiples of the rank count (2)" "$work/out.txt"
+
+# Ranks on different kernels (what hosts of different CPUs load in a portable build) are refused
+# at the start, each naming its own; here rank 0 is pinned to the baseline variant. Only where the
+# pin changes what this build loads (a build with ISA variants on an AVX2 CPU).
+baseline=GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2
+if [ "$(env "$baseline" "$xacktr" --version | grep '^kernels')" != "$("$xacktr" --version | grep '^kernels')" ]; then
+  "$mpiexec" --oversubscribe -np 1 -x "$baseline" "$xacktr" train "${train_args[@]}" --envs 4 --frames 480 \
+    --out "$work/k" : -np 1 "$xacktr" train "${train_args[@]}" --envs 4 --frames 480 --out "$work/k" \
+    >"$work/out.txt" 2>&1
+  check "ranks on different kernels are refused" test $? -ne 0
+  check "the refusal names the baseline rank's kernels" grep -q "the ranks run different nn / kfac kernels (this rank: nn baseline" "$work/out.txt"
+  check "no checkpoint is written" test ! -e "$work/k/checkpoint.xckpt"
+else
+  echo "skip: ranks on different kernels (this build loads one variant whatever the CPU)"
+fi
 
 # A killed rank: rank 1 gets SIGKILL once a checkpoint exists; mpirun must end rank 0 too.
 ranks2 train "${train_args[@]}" --envs 4 --frames 10M --out "$work/k" >"$work/out.txt" 2>&1 &
