@@ -16,6 +16,13 @@ foreach(module nn kfac expert rings metrics runtime)
   endif()
 endforeach()
 
+# The nn tests export their symbols (-rdynamic), among them the baseline Eigen instantiations they
+# run themselves, as a program embedding Python or loading plugins does: nn's calls must still
+# bind to its own variant's copies (BuildInfo.NnCallsItsOwnGemmNotTheExecutables).
+if(TARGET xacktr_nn_tests)
+  set_target_properties(xacktr_nn_tests PROPERTIES ENABLE_EXPORTS ON)
+endif()
+
 # Portable builds: the nn and kfac suites again with the loader held to each lower variant
 # (GLIBC_TUNABLES hides CPU features from it), so that on a CPU that runs x86-64-v4 every shipped
 # variant passes them (on a lower CPU the runs repeat the levels it has).

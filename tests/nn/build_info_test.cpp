@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <string>
 
 #include "isa_variants.h"
+#include "xacktr/core/isa_level.h"
 
 namespace xacktr::nn {
 namespace {
@@ -26,10 +28,22 @@ TEST(BuildInfo, LoadedNnLibraryIsTheHighestVariantTheCpuRuns) {
   }
   EXPECT_EQ(faster_kernels_unused(), level == "baseline" && test::isa_rank(cpu_isa_level()) >= 3);
 }
+
+// This test program holds a baseline copy of the float GEMM instantiation nn calls and exports it
+// (the nn tests link with -rdynamic, tests/CMakeLists.txt), so the loader could bind nn's calls to
+// it; nn must run its own variant's.
+TEST(BuildInfo, NnCallsItsOwnGemmNotTheExecutables) {
+  using Gemm = Eigen::internal::general_matrix_matrix_product<Eigen::Index, float, Eigen::ColMajor, false, float,
+                                                              Eigen::ColMajor, false, Eigen::ColMajor, 1>;
+  const void* own = reinterpret_cast<const void*>(&Gemm::run);
+  ASSERT_EQ(loaded_isa_level(own), "") << "the test program's copy is the executable's";
+  EXPECT_EQ(gemm_isa_level(), isa_level());
+}
 #else
 TEST(BuildInfo, OneIsaBuildReportsNoLevel) {
   EXPECT_EQ(isa_level(), "");
   EXPECT_FALSE(simd_instruction_sets().empty());
+  EXPECT_EQ(gemm_isa_level(), "");  // linked in: the executable's one copy
 }
 #endif
 

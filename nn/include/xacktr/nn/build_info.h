@@ -16,6 +16,12 @@ namespace xacktr::nn {
 // sanitizer builds: one ISA, the one it was compiled for).
 [[nodiscard]] std::string isa_level();
 
+// The level (as isa_level) of the object holding the float GEMM that nn's own matrix products
+// call (Eigen's general_matrix_matrix_product instantiation). It equals isa_level() when nn binds
+// its calls to its own copies (-Bsymbolic-functions, docs/CONTRIBUTING.md "ISA variants");
+// otherwise the loader may bind them to the executable's baseline copy of the same template.
+[[nodiscard]] std::string gemm_isa_level();
+
 // True when the loaded nn kernels lack AVX2 + FMA but the CPU has both (as glibc sees it: a
 // GLIBC_TUNABLES mask that hides them is a choice, not a fault): a portable build whose
 // glibc-hwcaps variants are missing, or one configured without XACKTR_ISA_VARIANTS, about 2x
