@@ -28,8 +28,8 @@
 //               [--nn-threads N] [--expert FILE | --expert-episodes N] [--modes sync,pipelined]
 //               [--experts none,expert] [--limit-seconds S] [--no-limits] [--no-train]
 //
-// Default (about 1-2 minutes on the shared 2-core box): 3 updates x 4 configurations x 1 run.
-// Longer, steadier: --updates 20 --runs 3.
+// Default (about 2 minutes on the 2-core box): 20 warm-up + 3 timed updates x 4 configurations x
+// 1 run. The figures in docs/BENCHMARKS.md: --updates 10 --runs 3 --no-limits.
 #include <stdlib.h>  // mkdtemp
 
 #include <algorithm>
