@@ -1,8 +1,10 @@
 // onednn_bench: the paper network's forward pass in xacktr::nn beside the same layers as oneDNN
 // primitives (Debian libdnnl-dev, an optional bench-only dependency), fp32 and bf16, at the acting
-// batch (32) and the learner's (640), same threads, alternating in one run. It answers two of the
-// speed issue's levers for the forward direction: does oneDNN's fp32 convolution beat im2col +
-// Eigen GEMM clearly, and what would a bf16 forward buy. Nothing in the product uses oneDNN.
+// batch (32) and the learner's (640), same threads, alternating in one run; then forward +
+// backward at 640, fp32 (onednn_training.h: every weight gradient, every data gradient but the
+// first layer's, as nn). It answers two of the speed issue's levers: does oneDNN's fp32
+// convolution beat im2col + Eigen GEMM clearly, and what would a bf16 forward buy. Nothing in the
+// product uses oneDNN.
 //
 //   onednn_bench [--threads N] [--seconds S] [--actions A]
 //
@@ -23,6 +25,7 @@
 #include <vector>
 
 #include "bench_timing.h"
+#include "onednn_training.h"
 #include "xacktr/core/rng.h"
 #include "xacktr/nn/build_info.h"
 #include "xacktr/nn/network.h"
@@ -167,6 +170,34 @@ class OneDnnNetwork {
   std::vector<std::unordered_map<int, memory>> args_;
 };
 
+// Forward + backward at the learner's batch: nn (training workspace, fixed output gradients)
+// against OneDnnTrainingNetwork, alternating.
+void train_at_640(const Options& opt, const dnnl::engine& engine, dnnl::stream& stream, const nn::Network& net,
+                  const std::vector<std::uint8_t>& obs, Rng& rng, int rounds) {
+  constexpr int kBatch = 640;
+  const nn::NetworkLayout& layout = net.layout();
+  nn::Workspace ws(layout, kBatch, nn::WorkspaceMode::kTraining);
+  std::vector<float> grads(net.params().size());
+  std::vector<float> d_logits(static_cast<std::size_t>(opt.actions) * kBatch), d_values(kBatch);
+  for (float& d : d_logits) d = 0.01F * (rng.uniform_float() - 0.5F);
+  for (float& d : d_values) d = 0.01F * (rng.uniform_float() - 0.5F);
+  bench::OneDnnTrainingNetwork dnn(engine, kBatch, opt.actions, rng);
+  const auto ours = [&] {
+    net.forward(ws, obs, kBatch);
+    net.backward(ws, d_logits, d_values, grads);
+  };
+  const auto theirs = [&] { dnn.forward_backward(stream); };
+  const double slice = opt.seconds / rounds / 2;
+  std::vector<double> r_ours, r_dnn, q;
+  for (int round = 0; round < rounds; ++round) {
+    r_ours.push_back(kBatch / bench::seconds_per_call(ours, slice));
+    r_dnn.push_back(kBatch / bench::seconds_per_call(theirs, slice));
+    q.push_back(r_dnn.back() / r_ours.back());
+  }
+  std::printf("%-12s %14.0f %14.0f %14s %11.2fx\n", "640 fwd+bwd", bench::median(r_ours), bench::median(r_dnn), "-",
+              bench::median(q));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -208,6 +239,7 @@ int main(int argc, char** argv) {
     std::printf("%-12d %14.0f %14.0f %14.0f %11.2fx %11.2fx\n", batch, bench::median(r_ours), bench::median(r_f32),
                 bench::median(r_bf16), bench::median(q_f32), bench::median(q_bf16));
   }
+  train_at_640(opt, engine, stream, net, obs, rng, kRounds);
   std::printf("median of %d rounds; ratios per round, then the median\n", kRounds);
   return 0;
 }
