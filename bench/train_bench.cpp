@@ -57,7 +57,6 @@
 #include "xacktr/expert/replay.h"
 #include "xacktr/expert/sampler.h"
 #include "xacktr/expert/solver.h"
-#include "xacktr/kfac/build_info.h"
 #include "xacktr/kfac/config.h"
 #include "xacktr/runtime/expert_source.h"
 #include "xacktr/runtime/kernels.h"
@@ -359,10 +358,11 @@ int run(int argc, char** argv) {
   std::printf("\n  %-20s %16s %18s %9s %9s  %-16s %s\n", "configuration", "agent steps/s", "(min..max)", "frames/s",
               "vs 1500", "vs 1070 steps/s", "whole run()");
   for (const Case& c : cases) {
-    std::vector<double> sps;
-    for (const RunResult& rr : c.runs) sps.push_back(rr.steps_per_second);
-    std::vector<double> whole;
-    for (const RunResult& rr : c.runs) whole.push_back(rr.whole_steps_per_second);
+    std::vector<double> sps, whole;
+    for (const RunResult& rr : c.runs) {
+      sps.push_back(rr.steps_per_second);
+      whole.push_back(rr.whole_steps_per_second);
+    }
     const double med = median(sps);
     char vs_steps[16];
     std::snprintf(vs_steps, sizeof vs_steps, "%.2fx", med / kPaperAgentStepsPerSecond);

@@ -43,6 +43,10 @@ struct Chunks {
   [[nodiscard]] Index size(Index c) const { return begin(c + 1) - begin(c); }
 };
 
+// Whether backward forms layer l's weight gradient as (A G^T)^T in the per-thread scratch
+// (detail::weight_gradient): every layer but fc.
+bool weight_gradient_via_transpose(const NetworkLayout& layout, std::size_t l) { return l != layout.fc_layer(); }
+
 Chunks chunks_for(Index n, Index max_chunk, int team, double macs) {
   Chunks ch{.n = n, .count = (n + max_chunk - 1) / max_chunk};
   ch.parallel = team > 1 && n > 1 && macs >= detail::kParallelMinMacs;
@@ -83,10 +87,11 @@ BasicWorkspace<Scalar>::BasicWorkspace(const NetworkLayout& layout, int max_batc
     }
     conv_out_[i].setZero(static_cast<Index>(l.out_dim) * cols);
   }
-  if (training) {
-    // backward's transposed weight gradients of every layer but fc use the scratch too
+  if (training) {  // backward's transposed weight gradients use the scratch too
     for (std::size_t l = 0; l < layers.size(); ++l) {
-      if (l != layout.fc_layer()) scratch_size = std::max(scratch_size, static_cast<Index>(layers[l].param_count()));
+      if (weight_gradient_via_transpose(layout, l)) {
+        scratch_size = std::max(scratch_size, static_cast<Index>(layers[l].param_count()));
+      }
     }
   }
   scratch_.resize(static_cast<std::size_t>(std::max(1, detail::max_threads())));
@@ -379,8 +384,8 @@ void BasicNetwork<Scalar>::backward(BasicWorkspace<Scalar>& ws, std::span<const 
   }
   const auto weight_grad = [&](std::size_t l, const auto& g_out, const auto& inputs) {
     const double macs = layers[l].macs_per_sample() * static_cast<double>(n);
-    detail::weight_gradient<Scalar>(view(grads, l), g_out, inputs, l != layout_.fc_layer(), team_for(team_size, macs),
-                                    ws.scratch_, ws.grad_scratch_, acc);
+    detail::weight_gradient<Scalar>(view(grads, l), g_out, inputs, weight_gradient_via_transpose(layout_, l),
+                                    team_for(team_size, macs), ws.scratch_, ws.grad_scratch_, acc);
   };
   ConstMatrixMap<Scalar> head_in(ws.fc_out_.data(), units + 1, n);
   if (options.param_grads) {

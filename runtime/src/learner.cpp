@@ -14,6 +14,16 @@ namespace xacktr::runtime {
 
 using detail::seconds_since;
 
+namespace {
+
+// Collective: whether every rank passed the same hash.
+bool every_rank_holds(Communicator& ranks, std::uint64_t hash) {
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(&hash);
+  return ranks.all_equal(std::span(bytes, sizeof hash));
+}
+
+}  // namespace
+
 Learner::Learner(const nn::Architecture& arch, const TrainConfig& config, std::span<const float> initial_params,
                  std::uint64_t seed, Communicator* ranks)
     : config_(config),
@@ -147,9 +157,7 @@ void Learner::sum_across_ranks(LearnerStats& stats) {
 // Replicas that stop agreeing would go on training different networks: a clear error instead.
 void Learner::check_ranks_agree(const LearnerStats& stats) {
   const std::span<const float> params = network_.params();
-  const std::uint64_t h = hash64(detail::bytes_of(params));
-  const auto* bytes = reinterpret_cast<const std::uint8_t*>(&h);
-  if (!ranks_->all_equal(std::span(bytes, sizeof h))) {
+  if (!every_rank_holds(*ranks_, hash64(detail::bytes_of(params)))) {
     throw Error(ErrorKind::kInternal, "the ranks' parameters differ after update " +
                                           std::to_string(stats.report.update_index) +
                                           " (a rank runs another build, library or config)");
@@ -161,9 +169,7 @@ void Learner::check_ranks_agree(const LearnerStats& stats) {
 // at the start instead of 50 updates later.
 void Learner::check_ranks_run_the_same_kernels() {
   const std::string kernels = loaded_kernels();
-  const std::uint64_t h = hash64(kernels);
-  const auto* bytes = reinterpret_cast<const std::uint8_t*>(&h);
-  if (!ranks_->all_equal(std::span(bytes, sizeof h))) {
+  if (!every_rank_holds(*ranks_, hash64(kernels))) {
     throw_invalid_argument("the ranks run different nn / kfac kernels (this rank: " + kernels +
                            "): hosts with different CPUs load different ISA variants, whose results differ in "
                            "their last bits; pin every rank to one level, e.g. mpirun -x "
